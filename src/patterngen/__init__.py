@@ -1,0 +1,77 @@
+"""patterngen: optimal linear control for autonomous pattern generation.
+
+Implements Ludeke & Iwasaki, "Linear Optimal Control for Autonomous Pattern Generation",
+IEEE Transactions on Automatic Control, doi:10.1109/TAC.2023.3326866.
+"""
+
+from . import errors
+from .analysis import (
+    AdmissibilityReport,
+    TransientCost,
+    check_admissible,
+    closed_loop,
+    transient_cost,
+)
+from .design import DesignResult, design, varrho
+from .errors import (
+    AssumptionError,
+    DetectabilityError,
+    DimensionError,
+    NonFiniteError,
+    OrthogonalityError,
+    PatternAssumptionError,
+    PatterngenError,
+    RegulatorEquationError,
+    RegulatorInfeasibleError,
+    RiccatiError,
+    StabilizabilityError,
+    VerificationError,
+)
+from .pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
+from .plant import AssumptionReport, GeneralizedPlant
+from .regulator import (
+    DualRegulatorSolutionSet,
+    RegulatorSolutionSet,
+    regulator_residual,
+    solve_dual_regulator,
+    solve_regulator,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AdmissibilityReport",
+    "AssumptionError",
+    "AssumptionReport",
+    "DesignResult",
+    "DetectabilityError",
+    "DimensionError",
+    "DualRegulatorSolutionSet",
+    "GeneralizedPlant",
+    "NonFiniteError",
+    "OrthogonalityError",
+    "PatternAssumptionError",
+    "PatterngenError",
+    "RegulatorEquationError",
+    "RegulatorInfeasibleError",
+    "RegulatorSolutionSet",
+    "RiccatiError",
+    "StabilizabilityError",
+    "TargetPattern",
+    "TransientCost",
+    "VerificationError",
+    "check_admissible",
+    "closed_loop",
+    "combine",
+    "constant",
+    "design",
+    "errors",
+    "jordan",
+    "oscillation",
+    "ramp",
+    "regulator_residual",
+    "solve_dual_regulator",
+    "solve_regulator",
+    "transient_cost",
+    "varrho",
+]

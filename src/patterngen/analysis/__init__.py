@@ -1,0 +1,14 @@
+"""Analysis that does not trust the design: closed loop, admissibility (3), cost (5)."""
+
+from .closed_loop import ClosedLoop, closed_loop, controller_arrays
+from .transient import AdmissibilityReport, TransientCost, check_admissible, transient_cost
+
+__all__ = [
+    "AdmissibilityReport",
+    "ClosedLoop",
+    "TransientCost",
+    "check_admissible",
+    "closed_loop",
+    "controller_arrays",
+    "transient_cost",
+]

@@ -1,0 +1,99 @@
+"""The interconnection of the plant (1) with an LTI controller ``u = K̊ y``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._arrays import as_matrix
+from ..errors import DimensionError
+from ..plant import GeneralizedPlant
+
+__all__ = ["ClosedLoop", "closed_loop", "controller_arrays"]
+
+
+def controller_arrays(controller, plant: GeneralizedPlant) -> tuple[np.ndarray, ...]:
+    """Return ``(A_K, B_K, C_K, D_K)`` of a controller from y to u, validated against ``plant``.
+
+    ``controller`` may be a python-control ``StateSpace`` (continuous time), a mapping with
+    keys ``"A", "B", "C", "D"``, or a 4-tuple. A static gain has ``A_K`` of shape (0, 0).
+
+    Examples
+    --------
+    >>> from patterngen.examples import double_integrator
+    >>> plant, *_ = double_integrator()
+    >>> [M.shape for M in controller_arrays(([[-1.0]], [[1.0]], [[-2.0]], [[0.0]]), plant)]
+    [(1, 1), (1, 1), (1, 1), (1, 1)]
+    """
+    if hasattr(controller, "A") and hasattr(controller, "dt"):
+        if controller.dt not in (0, None):
+            raise DimensionError(f"the controller is discrete-time (dt = {controller.dt}); "
+                                 "plant (1) is continuous-time")
+        mats = (controller.A, controller.B, controller.C, controller.D)
+    elif isinstance(controller, dict):
+        missing = [k for k in "ABCD" if k not in controller]
+        if missing:
+            raise DimensionError(f"controller is missing the matrices {missing} (needs A, B, C, D)")
+        mats = tuple(controller[k] for k in "ABCD")
+    else:
+        try:
+            mats = tuple(controller)
+        except TypeError as e:
+            raise DimensionError("controller should be a StateSpace, a dict or an (A, B, C, D) "
+                                 "tuple") from e
+        if len(mats) != 4:
+            raise DimensionError(f"controller tuple has {len(mats)} entries, expected (A, B, C, D)")
+    if np.size(mats[0]) == 0:  # a static gain u = D_K y
+        Ak, Bk, Ck = np.zeros((0, 0)), np.zeros((0, plant.n_y)), np.zeros((plant.n_u, 0))
+    else:
+        Ak = as_matrix(mats[0], "controller A")
+        nk = Ak.shape[0]
+        if Ak.shape != (nk, nk):
+            raise DimensionError(f"matrix controller A should be square, got shape {Ak.shape}")
+        Bk = as_matrix(mats[1], "controller B", (nk, plant.n_y),
+                       hint="the controller's input is y, so B has n_y columns")
+        Ck = as_matrix(mats[2], "controller C", (plant.n_u, nk),
+                       hint="the controller's output is u, so C has n_u rows")
+    Dk = as_matrix(mats[3], "controller D", (plant.n_u, plant.n_y))
+    return Ak, Bk, Ck, Dk
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """The closed loop ``ẋ_cl = A x_cl + B w``, ``z = C x_cl + D w``, ``p = H x_cl``.
+
+    The state is ``x_cl = col(x, x_K)`` (plant first, Definition 1). ``H`` is None when
+    the plant has no ``Cp``; ``u = Cu x_cl + Du w`` and ``y = Cy x_cl + Dy w``.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    H: np.ndarray | None
+    Cu: np.ndarray
+    Du: np.ndarray
+    Cy: np.ndarray
+    Dy: np.ndarray
+    n: int
+
+
+def closed_loop(plant: GeneralizedPlant, controller) -> ClosedLoop:
+    """Interconnect ``plant`` and ``controller`` (from y to u), eq. (1) with ``u = K̊ y``."""
+    Ak, Bk, Ck, Dk = controller_arrays(controller, plant)
+    A, B1, B2, C1, D1, C2, D2 = (plant.A, plant.B1, plant.B2, plant.C1, plant.D1, plant.C2,
+                                 plant.D2)
+    nk = Ak.shape[0]
+    Cy = np.hstack([C2, np.zeros((plant.n_y, nk))])
+    Dy = D2
+    Cu = np.hstack([Dk @ C2, Ck])  # u = C_K x_K + D_K y
+    Du = Dk @ D2
+    Acl = np.block([[A + B2 @ Dk @ C2, B2 @ Ck], [Bk @ C2, Ak]])
+    Bcl = np.vstack([B1 + B2 @ Dk @ D2, Bk @ D2])
+    Ccl = np.hstack([C1, np.zeros((plant.n_z, nk))]) + D1 @ Cu
+    Dcl = D1 @ Du
+    H = None
+    if plant.Cp is not None:
+        H = np.hstack([plant.Cp, np.zeros((plant.n_p, nk))]) + plant.Dp @ Cu
+    return ClosedLoop(Acl, Bcl, Ccl, Dcl, H, Cu, Du, Cy, Dy, plant.n)

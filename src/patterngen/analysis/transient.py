@@ -1,0 +1,281 @@
+"""Admissibility (Definition 1, eq. (3)) and the transient cost γ = ‖𝔉_s‖²₂ (4)–(5).
+
+Nothing here trusts a design: it takes any LTI controller, forms the closed loop, and
+separates its r pattern modes from the rest **by count and gap** (SPEC-NOTES §4), not by
+the sign of the real part: a Jordan block of Λ appears as eigenvalues ±√eps apart. The
+ordered real Schur form ``A_cl = Q [[S11, S12], [0, S22]] Qᵀ`` (S11 the r modes with the
+largest real parts) is block-diagonalized by ``S11 Z − Z S22 = −S12`` (Lemma 2's
+decoupling, as in the proof of Lemma 2 via Lemma 8 of [27]), which yields
+
+* the stable part 𝔉_s = (S22, b2, c1 Z + c2, D) and its H2 norm from a Lyapunov equation;
+* the eigenstructure ``X_cl = Q1 M`` with ``S11 M = M Λ`` and ``Π = H X_cl`` (3);
+* the steady-state map (7): ``ρ_o = W w_o + Y_cl x_cl(0)``, ``z_a = Z e^{Λt} ρ_o``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.optimize import linear_sum_assignment
+
+from ..pattern import TargetPattern
+from ..plant import GeneralizedPlant
+from .closed_loop import ClosedLoop, closed_loop
+
+__all__ = ["AdmissibilityReport", "TransientCost", "check_admissible", "transient_cost"]
+
+#: Relative residual below which ``S11 M = M Λ`` and ``Π = H X_cl`` count as satisfied.
+EIGENSTRUCTURE_RTOL = 1e-7
+#: Largest condition number of M for X_cl = Q1 M to count as full column rank.
+RANK_COND_MAX = 1e9
+
+
+@dataclass(frozen=True)
+class AdmissibilityReport:
+    """The outcome of the admissibility test (3) for one controller.
+
+    Attributes
+    ----------
+    admissible : bool
+    condition : str
+        ``""`` when admissible, else the failing condition: ``"spectrum"`` (a transient
+        mode is not in C₋), ``"pattern modes"`` (the r slowest modes are not eig(Λ)),
+        ``"eigenstructure"`` (no X_cl with A_cl X_cl = X_cl Λ of full rank),
+        ``"pattern output"`` (Π ≠ H X_cl) or ``"state pattern"`` (x-part of X_cl ≠ X).
+    reason : str
+        One-line explanation, empty when admissible.
+    X_cl : (n + n_K, r) ndarray or None
+        The closed-loop eigenvectors of (3), when found.
+    Y_cl : (r, n + n_K) ndarray or None
+        Left eigenvectors normalized by ``Y_cl X_cl = I``; ``ρ_o = Y_cl x_cl(0)``.
+    pattern_eigenvalues, transient_eigenvalues : ndarray
+        The closed-loop spectrum split by count and gap.
+    """
+
+    admissible: bool
+    condition: str
+    reason: str
+    X_cl: np.ndarray | None
+    Y_cl: np.ndarray | None
+    pattern_eigenvalues: np.ndarray
+    transient_eigenvalues: np.ndarray
+
+
+@dataclass(frozen=True)
+class TransientCost:
+    """γ(K̊) = ‖𝔉_s‖²₂ of (5), or why it is undefined or infinite.
+
+    Attributes
+    ----------
+    cost : float or None
+        The cost; ``math.inf`` when 𝔉_s has a direct term ``D1 D_K D2 ≠ 0``; ``None`` when
+        the controller is not admissible (the cost is then undefined).
+    reason : str
+        Why ``cost`` is ``None`` or infinite; empty otherwise.
+    admissibility : AdmissibilityReport
+    W : (r, n_w) ndarray or None
+        ``ρ_o = W w_o`` for an impulse from zero initial state (7).
+    Z : (n_z, r) ndarray or None
+        ``z_a(t) = Z e^{Λt} ρ_o`` (7).
+    stable_part : tuple of ndarray or None
+        ``(A_s, B_s, C_s, D_s)`` of 𝔉_s.
+    """
+
+    cost: float | None
+    reason: str
+    admissibility: AdmissibilityReport
+    W: np.ndarray | None = None
+    Z: np.ndarray | None = None
+    stable_part: tuple[np.ndarray, ...] | None = None
+
+    @property
+    def admissible(self) -> bool:
+        """Whether the controller is admissible (Definition 1)."""
+        return self.admissibility.admissible
+
+
+def check_admissible(plant: GeneralizedPlant, pattern: TargetPattern, controller, *, X=None
+                     ) -> AdmissibilityReport:
+    """Test the eigenstructure conditions (3) of Definition 1 for ``controller``.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+    pattern : TargetPattern
+        When it has Π and the plant has Cp, ``Π = H_cl X_cl`` is required.
+    controller : StateSpace, dict or tuple
+        Any LTI controller from y to u (see :func:`controller_arrays`).
+    X : (n, r) array_like, optional
+        If given, the plant part of X_cl must equal X (the state pattern of (11)).
+
+    Returns
+    -------
+    AdmissibilityReport
+
+    Examples
+    --------
+    >>> from patterngen.examples import double_integrator
+    >>> import patterngen as pg
+    >>> plant, pattern, X, U = double_integrator()
+    >>> ctrl = pg.design(plant, pattern, X=X, U=U).controller
+    >>> check_admissible(plant, pattern, ctrl).admissible
+    True
+    """
+    return _analyze(plant, pattern, closed_loop(plant, controller), X)[0]
+
+
+def transient_cost(plant: GeneralizedPlant, pattern: TargetPattern, controller, *, X=None
+                   ) -> TransientCost:
+    """The transient cost γ(K̊) = ‖𝔉_s‖²₂ (5) of any LTI controller, independently of its design.
+
+    Parameters
+    ----------
+    plant, pattern, controller, X
+        As in :func:`check_admissible`.
+
+    Returns
+    -------
+    TransientCost
+        ``cost`` is None when the controller is not admissible and ``math.inf`` when the
+        stable part has a direct feed-through; ``reason`` says which.
+
+    Examples
+    --------
+    >>> from patterngen.examples import double_integrator
+    >>> import patterngen as pg
+    >>> plant, pattern, X, U = double_integrator()
+    >>> result = pg.design(plant, pattern, X=X, U=U)
+    >>> tc = transient_cost(plant, pattern, result.controller)
+    >>> bool(abs(tc.cost - result.cost) <= 1e-8 * result.cost)
+    True
+    """
+    cl = closed_loop(plant, controller)
+    report, parts = _analyze(plant, pattern, cl, X)
+    if not report.admissible:
+        return TransientCost(None, f"not admissible: {report.reason}", report)
+    Z_sep, S22, Q, M = parts  # X_cl = Q1 M
+    r = pattern.r
+    b = Q.T @ cl.B
+    c = cl.C @ Q
+    W = np.linalg.solve(M, b[:r] - Z_sep @ b[r:])
+    Za = c[:, :r] @ M
+    As, Bs, Cs, Ds = S22, b[r:], c[:, :r] @ Z_sep + c[:, r:], cl.D
+    scale = max(1.0, float(np.linalg.norm(cl.C)) * float(np.linalg.norm(cl.B)))
+    if np.linalg.norm(Ds) > 1e-12 * scale:
+        return TransientCost(math.inf, "infinite: the transient has a direct term D1·D_K·D2 ≠ 0 "
+                             "(an impulse in z)", report, W, Za, (As, Bs, Cs, Ds))
+    Wc = sla.solve_continuous_lyapunov(As, -Bs @ Bs.T)
+    cost = float(np.trace(Cs @ Wc @ Cs.T))
+    return TransientCost(cost, "", report, W, Za, (As, Bs, Cs, Ds))
+
+
+def _analyze(plant, pattern, cl: ClosedLoop, X):
+    """Split the spectrum by count and gap, then test (3). Returns (report, parts)."""
+    A = cl.A
+    N, r = A.shape[0], pattern.r
+    eigs = np.linalg.eigvals(A)
+    order = np.argsort(-eigs.real, kind="stable")
+    scale = max(1.0, float(np.linalg.norm(A, 1)))
+    if N < r:
+        return _fail("spectrum", f"the closed loop has {N} states, fewer than r = {r}", eigs,
+                     np.zeros(0)), None
+    pat, tra = eigs[order[:r]], eigs[order[r:]]
+    stab_tol = 1e-9 * scale
+    if tra.size and tra[0].real >= -stab_tol:
+        return _fail("spectrum", f"besides the r = {r} pattern modes the closed loop has the mode "
+                     f"{_fmt(tra[0])}, which is not stable", pat, tra), None
+    mismatch = _match(pat, pattern.eigenvalues(), scale, pattern.Lam)
+    if mismatch:
+        return _fail("pattern modes", mismatch, pat, tra), None
+    cut = (pat[-1].real + tra[0].real) / 2 if tra.size else -np.inf
+    T, Q, sdim = sla.schur(A, output="real", sort=lambda z: z.real > cut)
+    if sdim != r:
+        return _fail("spectrum", f"could not separate {r} pattern modes from the rest "
+                     f"(ordered Schur form selected {sdim})", pat, tra), None
+    S11, S12, S22 = T[:r, :r], T[:r, r:], T[r:, r:]
+    Z = sla.solve_sylvester(S11, -S22, -S12) if N > r else np.zeros((r, 0))
+    Q1 = Q[:, :r]
+    M, why, cond = _eigenstructure(S11, pattern, cl, Q1, X, plant)
+    if M is None:
+        return _fail(cond, why, pat, tra), None
+    Xcl = Q1 @ M
+    Ycl = np.linalg.solve(M, np.hstack([np.eye(r), -Z]) @ Q.T)
+    report = AdmissibilityReport(True, "", "", Xcl, Ycl, pat, tra)
+    return report, (Z, S22, Q, M)
+
+
+def _eigenstructure(S11, pattern, cl, Q1, X, plant):
+    """Find M with S11 M = M Λ (and Π = H Q1 M, X = Q1[:n] M when required).
+
+    Each block of equations is scaled to unit size (the Sylvester block by ‖A_cl‖, the
+    backward-error scale of S11) before the least-squares solve and the residual test.
+    """
+    r = pattern.r
+    Ir = np.eye(r)
+    acl = max(1.0, float(np.linalg.norm(cl.A, 1)))
+    # row-major vec: vec(S11 M − M Λ) = (S11 ⊗ I − I ⊗ Λᵀ) vec M
+    blocks = [(np.kron(S11, Ir) - np.kron(Ir, pattern.Lam.T), np.zeros(r * r), acl,
+               "eigenstructure", "A_cl X_cl = X_cl Λ")]
+    if pattern.Pi is not None and cl.H is not None:
+        HQ = cl.H @ Q1
+        s = max(1.0, float(np.linalg.norm(HQ)), float(np.linalg.norm(pattern.Pi)))
+        blocks.append((np.kron(HQ, Ir), pattern.Pi.ravel(), s, "pattern output",
+                       "Π = H_cl X_cl"))
+    if X is not None:
+        X = np.asarray(X, dtype=float)
+        s = max(1.0, float(np.linalg.norm(X)))
+        blocks.append((np.kron(Q1[: plant.n], Ir), X.ravel(), s, "state pattern",
+                       "the plant part of X_cl equals X"))
+    G = np.vstack([b[0] / b[2] for b in blocks])
+    g = np.concatenate([b[1] / b[2] for b in blocks])
+    Uu, s, Vt = sla.svd(G, full_matrices=True)
+    rank = int(np.sum(s > EIGENSTRUCTURE_RTOL * max(s[0], 1.0)))
+    m = Vt[:rank].T @ ((Uu[:, :rank].T @ g) / s[:rank])
+    null = Vt[rank:].T
+    if null.shape[1]:  # a generic member of the solution set, reproducibly chosen
+        m = m + null @ np.random.default_rng(20231023).standard_normal(null.shape[1])
+    for block, b, scale, cond, text in blocks:
+        res = np.linalg.norm(block @ m - b) / (scale * max(np.linalg.norm(m), 1.0))
+        if res > EIGENSTRUCTURE_RTOL:
+            return None, (f"no closed-loop eigenvector matrix X_cl satisfies {text} "
+                          f"(relative residual {res:.1e})"), cond
+    M = m.reshape(r, r)
+    if np.linalg.cond(M) > RANK_COND_MAX:
+        return None, ("the closed-loop Λ-eigenvectors X_cl are rank deficient: the pattern modes "
+                      "do not have the Jordan structure of Λ"), "eigenstructure"
+    return M, "", ""
+
+
+def _match(pat, lam, scale, Lam):
+    """Match the r slowest closed-loop eigenvalues to eig(Λ); '' if they match."""
+    mult = _max_cluster(lam, max(1.0, float(np.linalg.norm(Lam, 1))))
+    eps = np.finfo(float).eps
+    tol = 100 * (eps * scale) ** (1.0 / mult) * max(1.0, float(np.linalg.norm(Lam, 1)))
+    tol = max(tol, 1e-8 * scale)
+    D = np.abs(pat[:, None] - lam[None, :])
+    i, j = linear_sum_assignment(D)
+    worst = int(np.argmax(D[i, j]))
+    if D[i[worst], j[worst]] > tol:
+        return (f"the r = {lam.size} slowest closed-loop modes do not match eig(Λ): mode "
+                f"{_fmt(pat[i[worst]])} is {D[i[worst], j[worst]]:.2e} from the nearest "
+                f"eigenvalue {_fmt(lam[j[worst]])} of Λ")
+    return ""
+
+
+def _max_cluster(lam, scale):
+    best = 1
+    for x in lam:
+        best = max(best, int(np.sum(np.abs(lam - x) <= 1e-8 * scale)))
+    return best
+
+
+def _fail(cond, reason, pat, tra):
+    return AdmissibilityReport(False, cond, reason, None, None, pat, tra)
+
+
+def _fmt(z):
+    z = complex(z)
+    return f"{z.real:.6g}" if abs(z.imag) <= 1e-12 * max(1.0, abs(z)) else f"{z:.6g}"

@@ -1,0 +1,64 @@
+"""Design routes: Theorem 2 (``riccati``); more routes register here as they are built."""
+
+from __future__ import annotations
+
+from .result import DesignResult
+from .riccati import design_riccati, varrho
+
+__all__ = ["METHODS", "DesignResult", "design", "varrho"]
+
+METHODS = ("riccati",)
+
+
+def design(plant, pattern, X=None, U=None, *, method: str = "riccati", verify: str = "structure",
+           **options) -> DesignResult:
+    """Design the optimal pattern-generation controller for ``plant`` and ``pattern``.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        The generalized plant (1).
+    pattern : TargetPattern
+        The target pattern (Π, Λ); Assumption 1 was checked when it was built.
+    X, U : (n, r), (n_u, r) array_like, optional
+        A solution of the regulator equation (9). When omitted, (9) is solved from the
+        pattern's Π and the plant's (Cp, Dp), and the minimum-‖U‖_F solution is used.
+    method : {"riccati"}
+        ``"riccati"``: Theorem 2 (needs Assumption 3).
+    verify : {"structure", "full"}
+        ``"structure"`` checks every equation residual, the closed-loop spectrum
+        eig(A + B2𝒦) ∪ eig(Λ) ∪ eig(A + 𝓕C2) and the cost through the Gramians of
+        Appendix D (both forms of ϱ). ``"full"`` also evaluates the returned controller
+        with the independent :func:`patterngen.transient_cost`.
+    **options
+        Route options, e.g. ``riccati_backend="scipy"``.
+
+    Returns
+    -------
+    DesignResult
+        The verified design; its ``controller`` is a python-control ``StateSpace`` from y
+        to u. Sign convention: ``u = +𝒦x̂ + (U − 𝒦X)ξ`` with ``𝒦 = −B2ᵀ𝒫``.
+
+    Raises
+    ------
+    AssumptionError
+        (a subclass naming the assumption, matrix and mode) if Assumption 2 or 3 fails.
+    RegulatorInfeasibleError
+        If (9) has no solution for Π.
+    RiccatiError, VerificationError
+        If a Riccati equation has no verified stabilizing solution or a self-check fails.
+
+    Examples
+    --------
+    >>> import patterngen as pg
+    >>> from patterngen.examples import double_integrator
+    >>> plant, pattern, X, U = double_integrator()
+    >>> result = pg.design(plant, pattern, X=X, U=U)
+    >>> round(result.cost, 6)
+    4.0
+    >>> result.controller.nstates
+    3
+    """
+    if method == "riccati":
+        return design_riccati(plant, pattern, X, U, verify=verify, **options)
+    raise ValueError(f"unknown design method {method!r}; choose one of {METHODS}")

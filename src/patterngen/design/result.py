@@ -1,0 +1,141 @@
+"""The result type shared by every design route (Theorem 2, Theorem 1, Corollary 1, baselines)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..pattern import TargetPattern
+from ..plant import GeneralizedPlant
+
+__all__ = ["DesignResult"]
+
+
+@dataclass(frozen=True, eq=False)
+class DesignResult:
+    """A verified pattern-generation controller and everything the theory says about it.
+
+    Matrices use the paper's symbols; ``P, Q, K, F`` are 𝒫, 𝒬, 𝒦, 𝓕 of (47), with the
+    paper's sign convention ``u = +𝒦 x`` (``𝒦 = −B2ᵀ𝒫``, ``𝓕 = −𝒬C2ᵀ``).
+
+    Attributes
+    ----------
+    plant : GeneralizedPlant
+    pattern : TargetPattern
+    method : str
+        ``"riccati"`` (Theorem 2), ``"lmi"`` (Theorem 1), ``"state-feedback"``
+        (Corollary 1), ``"regulator"`` or ``"separation"`` (baselines).
+    cost : float
+        The transient cost γ(K̊) = ‖𝔉_s‖²₂ of the returned controller; for the optimal
+        routes this is γ* = ϱ*.
+    X, U : ndarray
+        The regulator solution (9) used.
+    Y, V : ndarray
+        The dual regulator solution (25).
+    Vtilde : ndarray
+        The generator gain ``Ṽ = Y𝓕 − V`` of (48).
+    W : (r, n_w) ndarray
+        ``ρ_o = W w_o`` (31); ``W = Y B1 + V D2`` for (48).
+    Z : (n_z, r) ndarray
+        ``Z = C1 X + D1 U`` (12).
+    P, Q, K, F : ndarray or None
+        𝒫, 𝒬, 𝒦, 𝓕 of (47), when the route computes them.
+    controller : control.StateSpace
+        The controller from y to u, with named states.
+    closed_loop_poles : ndarray
+        The closed-loop eigenvalues.
+    Y_cl : (r, n + n_K) ndarray
+        Left Λ-eigenvectors of the closed loop with ``Y_cl X_cl = I``; for any initial
+        state ``ρ_o = W w_o + Y_cl col(x(0), x_K(0))``.
+    residuals : Mapping[str, float]
+        Relative residual of every equation solved, and of the self-checks.
+    verification : str
+        ``"structure"`` (cheap, Appendix D) or ``"full"`` (independent ``transient_cost``).
+    details : Mapping[str, float]
+        Route-specific numbers, e.g. ``cost_dual`` or ``lmi_gap``.
+    """
+
+    plant: GeneralizedPlant
+    pattern: TargetPattern
+    method: str
+    cost: float
+    X: np.ndarray
+    U: np.ndarray
+    Y: np.ndarray
+    V: np.ndarray
+    Vtilde: np.ndarray
+    W: np.ndarray
+    Z: np.ndarray
+    P: np.ndarray | None
+    Q: np.ndarray | None
+    K: np.ndarray | None
+    F: np.ndarray | None
+    controller: object
+    closed_loop_poles: np.ndarray
+    Y_cl: np.ndarray
+    residuals: Mapping[str, float]
+    verification: str
+    details: Mapping[str, float] = field(default_factory=dict)
+
+    def rho_o(self, w_o=None, *, x0=None, controller_state0=None) -> np.ndarray:
+        """The steady-state coordinate ρ_o of (11) after an impulse ``w_o δ(t)``.
+
+        ``ρ_o = W w_o + Y_cl col(x(0), x_K(0))``; for (48), ``x_K = col(x̂, ξ)`` and this is
+        Theorem 2's ``ρ_o = (Y B1 + V D2) w_o + Y (x(0) − x̂(0)) + ξ(0)``.
+
+        Examples
+        --------
+        >>> from patterngen.examples import double_integrator
+        >>> import patterngen as pg
+        >>> res = pg.design(*double_integrator()[:2])
+        >>> res.rho_o([1.0, 0.0]).shape
+        (1,)
+        """
+        n, nk = self.plant.n, self.Y_cl.shape[1] - self.plant.n
+        w = np.zeros(self.plant.n_w) if w_o is None else np.asarray(w_o, float).reshape(-1)
+        x = np.zeros(n) if x0 is None else np.asarray(x0, float).reshape(n)
+        xk = np.zeros(nk) if controller_state0 is None else np.asarray(controller_state0,
+                                                                        float).reshape(nk)
+        return self.W @ w + self.Y_cl @ np.concatenate([x, xk])
+
+    def steady_state(self, t, rho_o) -> dict[str, np.ndarray]:
+        """The target trajectory (11): ``x → X ξ_o``, ``u → U ξ_o``, ``z → Z ξ_o``, ``ξ_o = e^{Λt}ρ_o``.
+
+        Returns a dict with arrays of shape ``(len(t), ·)`` under ``"xi", "x", "u", "z"``
+        and, when Π is given, ``"p"``.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        rho = np.asarray(rho_o, dtype=float).reshape(self.pattern.r)
+        xi = np.stack([sla.expm(self.pattern.Lam * tk) @ rho for tk in t])
+        out = {"t": t, "xi": xi, "x": xi @ self.X.T, "u": xi @ self.U.T, "z": xi @ self.Z.T}
+        if self.pattern.Pi is not None:
+            out["p"] = xi @ self.pattern.Pi.T
+        return out
+
+    def summary(self) -> str:
+        """A readable multi-line summary (what ``patterngen design`` prints)."""
+        worst = max(self.residuals.values(), default=0.0)
+        spectral = self.closed_loop_poles
+        transient = spectral[np.argsort(-spectral.real)][self.pattern.r:]
+        lines = [
+            f"patterngen design ({self.method}): n = {self.plant.n}, n_u = {self.plant.n_u}, "
+            f"n_y = {self.plant.n_y}, n_w = {self.plant.n_w}, r = {self.pattern.r}",
+            f"  optimal transient cost  gamma* = {self.cost:.10g}",
+        ]
+        lines += [f"  {k:22s} = {v:.10g}" for k, v in self.details.items()]
+        lines += [
+            f"  controller states       {self.controller.nstates} (x̂: {self.plant.n}, "
+            f"ξ: {self.controller.nstates - self.plant.n})",
+            f"  slowest transient pole  {_fmt(transient[0]) if transient.size else '-'}",
+            f"  pattern poles           {', '.join(_fmt(z) for z in np.sort_complex(self.pattern.eigenvalues()))}",
+            f"  worst residual          {worst:.2e}  ({self.verification} verification)",
+        ]
+        return "\n".join(lines)
+
+
+def _fmt(z) -> str:
+    z = complex(z)
+    return f"{z.real:.6g}" if abs(z.imag) < 1e-12 else f"{z.real:.6g}{z.imag:+.6g}j"

@@ -1,0 +1,121 @@
+"""The exception hierarchy of patterngen.
+
+Every error the library raises on purpose is a :class:`PatterngenError`. Each one also
+subclasses the built-in exception a Python user would expect (``ValueError`` for bad
+data, ``numpy.linalg.LinAlgError`` for a numerical failure, ``ImportError`` for a
+missing optional dependency), in the manner of python-control's ``ControlDimension``.
+
+The message of every exception is a single line that names the matrix, the assumption
+and, where there is one, the offending mode, so that the command-line interface can
+print it verbatim.
+"""
+
+from __future__ import annotations
+
+from numpy.linalg import LinAlgError
+
+__all__ = [
+    "AdmissibilityError",
+    "AssumptionError",
+    "DetectabilityError",
+    "DimensionError",
+    "MissingDependencyError",
+    "NonFiniteError",
+    "OrthogonalityError",
+    "PatternAssumptionError",
+    "PatterngenError",
+    "RegulatorEquationError",
+    "RegulatorInfeasibleError",
+    "RiccatiError",
+    "SolverError",
+    "StabilizabilityError",
+    "VerificationError",
+]
+
+
+class PatterngenError(Exception):
+    """Base class of every error raised on purpose by patterngen."""
+
+
+class DimensionError(PatterngenError, ValueError):
+    """A matrix has the wrong shape; the message names it and gives both shapes."""
+
+
+class NonFiniteError(PatterngenError, ValueError):
+    """A matrix holds NaN or Inf; the message names the matrix and the first entry."""
+
+
+class AssumptionError(PatterngenError, ValueError):
+    """A standing assumption of the paper does not hold.
+
+    Attributes
+    ----------
+    assumption : str
+        The paper's label, e.g. ``"1"``, ``"2(i)"``, ``"3(iii)"``.
+    matrix : str
+        The matrix (or pair) the assumption is about, e.g. ``"(A, B2)"``.
+    mode : complex or None
+        The offending eigenvalue, when the failure is a mode.
+    """
+
+    def __init__(
+        self, message: str, *, assumption: str, matrix: str, mode: complex | None = None
+    ) -> None:
+        super().__init__(message)
+        self.assumption = assumption
+        self.matrix = matrix
+        self.mode = mode
+
+
+class PatternAssumptionError(AssumptionError):
+    """Assumption 1: Λ has an eigenvalue with negative real part."""
+
+
+class StabilizabilityError(AssumptionError):
+    """A pair (A, B) has an uncontrollable mode in the closed right half-plane."""
+
+
+class DetectabilityError(AssumptionError):
+    """A pair (C, A) has an unobservable mode in the closed right half-plane."""
+
+
+class OrthogonalityError(AssumptionError):
+    """Assumption 3(iii) or 3(iv), D1ᵀ[C1 D1] = [0 I] or D2[B1ᵀ D2ᵀ] = [0 I], fails."""
+
+
+class RegulatorEquationError(AssumptionError):
+    """Assumption 2(i): a user-given (X, U) does not satisfy the regulator equation (9)."""
+
+
+class RegulatorInfeasibleError(PatterngenError, ValueError):
+    """The regulator equation (9) has no solution for the given (Π, Λ).
+
+    Attributes
+    ----------
+    residual : float
+        The relative residual of the least-squares solution.
+    """
+
+    def __init__(self, message: str, *, residual: float) -> None:
+        super().__init__(message)
+        self.residual = residual
+
+
+class AdmissibilityError(PatterngenError, ValueError):
+    """A controller is not admissible (Definition 1) where admissibility is required."""
+
+
+class RiccatiError(PatterngenError, LinAlgError):
+    """No Riccati back end produced a verified stabilizing solution."""
+
+
+class SolverError(PatterngenError, LinAlgError):
+    """An optimization solver (the LMI route) did not return an optimal solution."""
+
+
+class VerificationError(PatterngenError, LinAlgError):
+    """A design failed its own check (residual, spectrum or cost) and was not returned."""
+
+
+class MissingDependencyError(PatterngenError, ImportError):
+    """An optional dependency is missing; the message names the extra to install."""

@@ -1,0 +1,164 @@
+"""Continuous-time algebraic Riccati equations, solved and then checked.
+
+We solve the control-type CARE
+
+    Aᵀ P + P A − (P B + S) R⁻¹ (Bᵀ P + Sᵀ) + Q = 0                       (CARE)
+
+for its stabilizing solution. Both Riccati equations (47) of Theorem 2 have this form:
+the LQR one with ``(A, B2, C1ᵀC1)`` and the Kalman one, by duality, with
+``(Aᵀ, C2ᵀ, B1B1ᵀ)``. Whatever back end produced ``P``, :func:`care` returns it only after
+checking the relative residual, the symmetry and the stability of ``A − B R⁻¹(BᵀP + Sᵀ)``.
+
+Sign convention: the returned gain is ``K = −R⁻¹(BᵀP + Sᵀ)``, for ``u = +K x`` as in the
+paper (python-control's ``lqr`` returns ``−K``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from .._arrays import frozen
+from ..errors import RiccatiError
+
+__all__ = ["CareSolution", "care", "care_residual"]
+
+BACKENDS = ("scipy",)
+
+
+@dataclass(frozen=True)
+class CareSolution:
+    """A verified stabilizing solution of (CARE).
+
+    Attributes
+    ----------
+    P : (n, n) ndarray
+        The stabilizing solution, symmetric.
+    K : (m, n) ndarray
+        The gain ``−R⁻¹(BᵀP + Sᵀ)`` (paper's convention ``u = +K x``).
+    residual : float
+        Relative Frobenius residual of (CARE).
+    closed_loop_eigenvalues : (n,) ndarray
+        The eigenvalues of ``A + B K``, all with negative real part.
+    backend : str
+        The back end that produced ``P``.
+    """
+
+    P: np.ndarray
+    K: np.ndarray
+    residual: float
+    closed_loop_eigenvalues: np.ndarray
+    backend: str
+
+
+def care_residual(
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    P: np.ndarray,
+    R: np.ndarray | None = None,
+    S: np.ndarray | None = None,
+) -> float:
+    """Relative Frobenius residual of (CARE) at ``P``.
+
+    The residual is divided by ``‖AᵀP‖ + ‖PA‖ + ‖(PB+S)R⁻¹(BᵀP+Sᵀ)‖ + ‖Q‖``, the size of
+    the rounding errors made in evaluating it.
+
+    Examples
+    --------
+    >>> A = np.array([[0.0]]); B = np.array([[1.0]]); Q = np.array([[1.0]])
+    >>> care_residual(A, B, Q, np.array([[1.0]]))
+    0.0
+    """
+    PBS = P @ B if S is None else P @ B + S
+    Rinv_term = PBS @ (PBS.T if R is None else np.linalg.solve(R, PBS.T))
+    AtP = A.T @ P
+    res = AtP + AtP.T - Rinv_term + Q
+    scale = 2 * np.linalg.norm(AtP) + np.linalg.norm(Rinv_term) + np.linalg.norm(Q)
+    return float(np.linalg.norm(res) / scale) if scale > 0 else float(np.linalg.norm(res))
+
+
+def care(
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    R: np.ndarray | None = None,
+    S: np.ndarray | None = None,
+    *,
+    backend: str = "scipy",
+    rtol: float = 1e-9,
+    name: str = "CARE",
+) -> CareSolution:
+    """Solve (CARE) for its stabilizing solution and verify it.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+    B : (n, m) array_like
+    Q : (n, n) array_like
+        Symmetric positive semidefinite state weight.
+    R : (m, m) array_like, optional
+        Symmetric positive definite input weight; identity when omitted.
+    S : (n, m) array_like, optional
+        Cross weight; zero when omitted.
+    backend : {"scipy"}
+        The solver. ``"scipy"`` is :func:`scipy.linalg.solve_continuous_are` (Schur method
+        on the balanced Hamiltonian pencil).
+    rtol : float
+        Largest accepted relative residual (see :func:`care_residual`).
+    name : str
+        Name of the equation in error messages, e.g. ``"Riccati equation for 𝒫 (47)"``.
+
+    Returns
+    -------
+    CareSolution
+
+    Raises
+    ------
+    RiccatiError
+        If the solver fails or its answer fails a check (residual above ``rtol``, or
+        ``A + B K`` not Hurwitz, which happens when ``(A, B)`` is not stabilizable or
+        ``(Q, A)`` has an unobservable mode on the imaginary axis).
+
+    Examples
+    --------
+    >>> sol = care(np.array([[1.0]]), np.array([[1.0]]), np.array([[0.0]]))
+    >>> float(sol.P[0, 0]), float(sol.K[0, 0])
+    (2.0, -2.0)
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    Q = np.asarray(Q, dtype=float)
+    n, m = B.shape
+    Rm = np.eye(m) if R is None else np.asarray(R, dtype=float)
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown Riccati backend {backend!r}; choose one of {BACKENDS}")
+    try:
+        P = sla.solve_continuous_are(A, B, Q, Rm, s=S)
+    except (np.linalg.LinAlgError, ValueError) as e:
+        raise RiccatiError(f"{name}: scipy's solver failed: {e}") from e
+    return _verified(A, B, Q, R, S, P, backend, rtol, name)
+
+
+def _verified(A, B, Q, R, S, P, backend, rtol, name) -> CareSolution:
+    if not np.all(np.isfinite(P)):
+        raise RiccatiError(f"{name}: the {backend} back end returned a non-finite solution")
+    asym = np.linalg.norm(P - P.T) / max(np.linalg.norm(P), np.finfo(float).tiny)
+    if asym > 1e-8:
+        raise RiccatiError(f"{name}: the {backend} solution is not symmetric ({asym:.1e})")
+    P = (P + P.T) / 2
+    res = care_residual(A, B, Q, P, R, S)
+    if not res <= rtol:
+        raise RiccatiError(f"{name}: relative residual {res:.2e} of the {backend} solution "
+                           f"exceeds {rtol:.0e}")
+    PBS = P @ B if S is None else P @ B + S
+    K = -(PBS.T if R is None else np.linalg.solve(R, PBS.T))
+    eigs = np.linalg.eigvals(A + B @ K)
+    worst = eigs[np.argmax(eigs.real)] if eigs.size else None
+    if worst is not None and not worst.real < 0:
+        raise RiccatiError(f"{name}: the {backend} solution is not stabilizing: A + BK has "
+                           f"the eigenvalue {worst:.6g}; is (A, B) stabilizable and "
+                           f"(Q, A) free of unobservable imaginary-axis modes?")
+    return CareSolution(frozen(P), frozen(K), res, frozen(eigs), backend)

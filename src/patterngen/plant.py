@@ -1,0 +1,320 @@
+"""The generalized plant (1) and the standing assumptions 2 and 3 of the paper.
+
+    ẋ = A x + B1 w + B2 u,   p = Cp x + Dp u,   z = C1 x + D1 u,   y = C2 x + D2 w.   (1)
+
+Ludeke & Iwasaki, "Linear Optimal Control for Autonomous Pattern Generation", IEEE TAC,
+doi:10.1109/TAC.2023.3326866.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ._arrays import as_matrix
+from .errors import (
+    AssumptionError,
+    DetectabilityError,
+    DimensionError,
+    OrthogonalityError,
+    StabilizabilityError,
+)
+from .linalg.structure import Mode, UnstableSubspaces
+
+__all__ = ["AssumptionCheck", "AssumptionReport", "GeneralizedPlant"]
+
+ORTHOGONALITY_RTOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class GeneralizedPlant:
+    """The generalized plant (1), validated and immutable.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+    B1 : (n, n_w) array_like
+        Disturbance input matrix.
+    B2 : (n, n_u) array_like
+        Control input matrix.
+    C1 : (n_z, n) array_like
+        Performance output ``z = C1 x + D1 u``.
+    D1 : (n_z, n_u) array_like
+    C2 : (n_y, n) array_like
+        Measured output ``y = C2 x + D2 w``.
+    D2 : (n_y, n_w) array_like
+    Cp : (n_p, n) array_like, optional
+        Pattern output ``p = Cp x + Dp u``; needed only when the pattern's Π is given
+        and (X, U) is to be computed from the regulator equation (9).
+    Dp : (n_p, n_u) array_like, optional
+        Defaults to zero when ``Cp`` is given.
+
+    Raises
+    ------
+    DimensionError
+        If a matrix does not have the shape implied by ``A``, ``B1``, ``B2``, ``C1``, ``C2``.
+    NonFiniteError
+        If a matrix holds NaN or Inf.
+
+    Examples
+    --------
+    >>> P = GeneralizedPlant(A=[[0.0, 1.0], [0.0, 0.0]], B1=[[0.0, 0.0], [1.0, 0.0]],
+    ...                      B2=[[0.0], [1.0]], C1=[[1.0, 0.0], [0.0, 0.0]],
+    ...                      D1=[[0.0], [1.0]], C2=[[1.0, 0.0]], D2=[[0.0, 1.0]])
+    >>> P.n, P.n_u, P.n_w, P.n_y, P.n_z
+    (2, 1, 2, 1, 2)
+    """
+
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    D1: np.ndarray
+    C2: np.ndarray
+    D2: np.ndarray
+    Cp: np.ndarray | None = None
+    Dp: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        A = as_matrix(self.A, "A")
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise DimensionError(f"matrix A should be square, got shape {A.shape}")
+        B1 = as_matrix(self.B1, "B1", (n, None), hint="rows of B1 = n = rows of A")
+        B2 = as_matrix(self.B2, "B2", (n, None), hint="rows of B2 = n = rows of A")
+        C1 = as_matrix(self.C1, "C1", (None, n), hint="columns of C1 = n = rows of A")
+        C2 = as_matrix(self.C2, "C2", (None, n), hint="columns of C2 = n = rows of A")
+        nw, nu, nz, ny = B1.shape[1], B2.shape[1], C1.shape[0], C2.shape[0]
+        D1 = as_matrix(self.D1, "D1", (nz, nu), hint="D1 is (rows of C1) × (columns of B2)")
+        D2 = as_matrix(self.D2, "D2", (ny, nw), hint="D2 is (rows of C2) × (columns of B1)")
+        for name, dim in (("n", n), ("n_w", nw), ("n_u", nu), ("n_z", nz), ("n_y", ny)):
+            if dim == 0:
+                raise DimensionError(f"the plant has {name} = 0; every signal needs a size ≥ 1")
+        Cp, Dp = self.Cp, self.Dp
+        if Cp is None and Dp is not None:
+            raise DimensionError("matrix Dp was given without Cp; give both or neither")
+        if Cp is not None:
+            Cp = as_matrix(Cp, "Cp", (None, n), hint="columns of Cp = n = rows of A")
+            Dp = np.zeros((Cp.shape[0], nu)) if Dp is None else Dp
+            Dp = as_matrix(Dp, "Dp", (Cp.shape[0], nu), hint="Dp is (rows of Cp) × n_u")
+        for name, value in zip(("A", "B1", "B2", "C1", "D1", "C2", "D2", "Cp", "Dp"),
+                               (A, B1, B2, C1, D1, C2, D2, Cp, Dp), strict=True):
+            object.__setattr__(self, name, value)
+
+    # -- sizes ---------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """State dimension."""
+        return self.A.shape[0]
+
+    @property
+    def n_w(self) -> int:
+        """Disturbance dimension."""
+        return self.B1.shape[1]
+
+    @property
+    def n_u(self) -> int:
+        """Control input dimension."""
+        return self.B2.shape[1]
+
+    @property
+    def n_z(self) -> int:
+        """Performance output dimension."""
+        return self.C1.shape[0]
+
+    @property
+    def n_y(self) -> int:
+        """Measured output dimension."""
+        return self.C2.shape[0]
+
+    @property
+    def n_p(self) -> int:
+        """Pattern output dimension (0 when Cp is not given)."""
+        return 0 if self.Cp is None else self.Cp.shape[0]
+
+    # -- python-control interoperability -------------------------------------------------
+    @classmethod
+    def from_statespace(cls, P, nmeas: int, ncon: int, *, Cp=None, Dp=None) -> GeneralizedPlant:
+        """Build from a python-control ``StateSpace`` with inputs ``[w; u]``, outputs ``[z; y]``.
+
+        The partition follows python-control's ``h2syn(P, nmeas, ncon)``: the last
+        ``ncon`` inputs are ``u`` and the last ``nmeas`` outputs are ``y``. The blocks
+        ``D11`` (z from w) and ``D22`` (y from u) must be zero, as in (1).
+
+        Examples
+        --------
+        >>> import control
+        >>> G = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+        >>> GeneralizedPlant.from_statespace(G, nmeas=1, ncon=1).n
+        1
+        """
+        A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
+        nw, nz = B.shape[1] - ncon, C.shape[0] - nmeas
+        if nw < 1 or nz < 1:
+            raise DimensionError(f"StateSpace with {B.shape[1]} inputs and {C.shape[0]} outputs "
+                                 f"cannot hold ncon={ncon} controls and nmeas={nmeas} outputs")
+        if np.any(D[:nz, :nw]) or np.any(D[nz:, nw:]):
+            raise DimensionError("the StateSpace has a nonzero D11 (z from w) or D22 (y from u) "
+                                 "block; plant (1) has neither")
+        return cls(A=A, B1=B[:, :nw], B2=B[:, nw:], C1=C[:nz], D1=D[:nz, nw:], C2=C[nz:],
+                   D2=D[nz:, :nw], Cp=Cp, Dp=Dp)
+
+    def to_statespace(self):
+        """Return the plant as a python-control ``StateSpace`` from ``[w; u]`` to ``[z; y]``."""
+        import control
+
+        B = np.hstack([self.B1, self.B2])
+        C = np.vstack([self.C1, self.C2])
+        D = np.block([[np.zeros((self.n_z, self.n_w)), self.D1],
+                      [self.D2, np.zeros((self.n_y, self.n_u))]])
+        return control.ss(self.A, B, C, D,
+                          inputs=[f"w[{i}]" for i in range(self.n_w)]
+                          + [f"u[{i}]" for i in range(self.n_u)],
+                          outputs=[f"z[{i}]" for i in range(self.n_z)]
+                          + [f"y[{i}]" for i in range(self.n_y)],
+                          states=[f"x[{i}]" for i in range(self.n)], name="plant")
+
+    # -- assumptions ---------------------------------------------------------------------
+    def assumptions(self, X: np.ndarray | None = None) -> AssumptionReport:
+        """Report which of Assumptions 2 and 3 hold, and the offending modes of those that fail.
+
+        Parameters
+        ----------
+        X : (n, r) array_like, optional
+            The regulator solution; when given, Assumption 2(i)'s stabilizability of
+            ``(A, [B2, −X])`` is included. (Its regulator-equation part is checked by
+            :func:`patterngen.regulator_residual`.)
+
+        Examples
+        --------
+        >>> P = GeneralizedPlant(A=[[1.0]], B1=[[1.0, 0.0]], B2=[[1.0]], C1=[[1.0], [0.0]],
+        ...                      D1=[[0.0], [1.0]], C2=[[1.0]], D2=[[0.0, 1.0]])
+        >>> P.assumptions().holds("3")
+        True
+        """
+        checks = list(self._base_checks)
+        if X is not None:
+            X = as_matrix(X, "X", (self.n, None))
+            checks.insert(0, _stabilizable("2(i)", "(A, [B2, −X])", self._subspaces,
+                                           np.hstack([self.B2, -X])))
+        return AssumptionReport(tuple(checks))
+
+    @cached_property
+    def _subspaces(self) -> UnstableSubspaces:
+        return UnstableSubspaces(self.A)
+
+    @cached_property
+    def _base_checks(self) -> tuple[AssumptionCheck, ...]:
+        A, n, nu, ny = self._subspaces, self.n, self.n_u, self.n_y
+        C1D1 = np.hstack([self.C1, self.D1])
+        B1D2 = np.hstack([self.B1.T, self.D2.T])
+        return (
+            _detectable("2(ii)", "(C2, A)", self.C2, A),
+            _stabilizable("3(i)", "(A, B1)", A, self.B1),
+            _detectable("3(i)", "(C1, A)", self.C1, A),
+            _stabilizable("3(ii)", "(A, B2)", A, self.B2),
+            _detectable("3(ii)", "(C2, A)", self.C2, A),
+            _orthogonal("3(iii)", "D1ᵀ[C1 D1] = [0 I]", "D1", self.D1.T @ C1D1,
+                        np.hstack([np.zeros((nu, n)), np.eye(nu)]),
+                        np.linalg.norm(self.D1) * np.linalg.norm(C1D1)),
+            _orthogonal("3(iv)", "D2[B1ᵀ D2ᵀ] = [0 I]", "D2", self.D2 @ B1D2,
+                        np.hstack([np.zeros((ny, n)), np.eye(ny)]),
+                        np.linalg.norm(self.D2) * np.linalg.norm(B1D2)),
+        )
+
+
+@dataclass(frozen=True)
+class AssumptionCheck:
+    """One assumption (or one half of it) and whether it holds.
+
+    Attributes
+    ----------
+    label : str
+        The paper's label, ``"2(i)"``, ``"3(iii)"``...
+    statement : str
+        What it says, e.g. ``"(A, B2) stabilizable"``.
+    holds : bool
+    detail : str
+        Empty when it holds; otherwise the one-line error message.
+    modes : tuple of Mode
+        The offending modes (uncontrollable/unobservable, closed right half-plane).
+    """
+
+    label: str
+    statement: str
+    holds: bool
+    detail: str
+    modes: tuple[Mode, ...]
+    error: type[AssumptionError]
+    matrix: str
+
+    def raise_if_failed(self) -> None:
+        """Raise the specific :class:`AssumptionError` subclass if the check failed."""
+        if not self.holds:
+            mode = self.modes[0].value if self.modes else None
+            raise self.error(self.detail, assumption=self.label, matrix=self.matrix, mode=mode)
+
+
+@dataclass(frozen=True)
+class AssumptionReport:
+    """The outcome of every assumption check on a plant; see :meth:`GeneralizedPlant.assumptions`."""
+
+    checks: tuple[AssumptionCheck, ...]
+
+    def holds(self, *labels: str) -> bool:
+        """Whether every check whose label starts with one of ``labels`` holds."""
+        return all(c.holds for c in self._select(labels))
+
+    def require(self, *labels: str) -> None:
+        """Raise the first failing check among ``labels`` (all checks when none is given)."""
+        for c in self._select(labels):
+            c.raise_if_failed()
+
+    def failures(self) -> tuple[AssumptionCheck, ...]:
+        """The checks that fail."""
+        return tuple(c for c in self.checks if not c.holds)
+
+    def _select(self, labels: tuple[str, ...]) -> list[AssumptionCheck]:
+        return [c for c in self.checks if not labels or any(c.label.startswith(x) for x in labels)]
+
+    def __str__(self) -> str:
+        rows = [f"Assumption {c.label:7s} {c.statement:32s} "
+                f"{'holds' if c.holds else 'FAILS: ' + c.detail}" for c in self.checks]
+        return "\n".join(rows)
+
+
+def _format_mode(m: Mode) -> str:
+    v = m.value
+    val = f"{v.real:.6g}" if abs(v.imag) <= 1e-12 * max(1.0, abs(v)) else f"{v:.6g}"
+    k = int(np.argmax(np.abs(m.vector)))
+    return f"λ = {val} (eigenvector largest in state {k})"
+
+
+def _stabilizable(label, pair, sub: UnstableSubspaces, B) -> AssumptionCheck:
+    bad = sub.uncontrollable(B)
+    detail = "" if not bad else (
+        f"Assumption {label} fails: {pair} is not stabilizable: uncontrollable mode "
+        f"{_format_mode(bad[0])} is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))" + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""))
+    return AssumptionCheck(label, f"{pair} stabilizable", not bad, detail, tuple(bad),
+                           StabilizabilityError, pair)
+
+
+def _detectable(label, pair, C, sub: UnstableSubspaces) -> AssumptionCheck:
+    bad = sub.unobservable(C)
+    detail = "" if not bad else (
+        f"Assumption {label} fails: {pair} is not detectable: unobservable mode "
+        f"{_format_mode(bad[0])} is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))" + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""))
+    return AssumptionCheck(label, f"{pair} detectable", not bad, detail, tuple(bad),
+                           DetectabilityError, pair)
+
+
+def _orthogonal(label, statement, matrix, got, want, scale) -> AssumptionCheck:
+    err = float(np.linalg.norm(got - want))
+    tol = ORTHOGONALITY_RTOL * max(1.0, float(scale))
+    holds = err <= tol
+    detail = "" if holds else (
+        f"Assumption {label} fails: {statement} is violated by {err:.3g} (Frobenius); "
+        "Theorem 2 needs it; use method='lmi' (Theorem 1) for such plants")
+    return AssumptionCheck(label, statement, holds, detail, (), OrthogonalityError, matrix)
