@@ -1,0 +1,1 @@
+"""Built-in physical systems of the paper and scalable test systems."""
