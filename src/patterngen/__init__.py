@@ -32,6 +32,7 @@ from .plant import AssumptionReport, GeneralizedPlant
 from .regulator import (
     DualRegulatorSolutionSet,
     RegulatorSolutionSet,
+    dual_regulator_residual,
     regulator_residual,
     solve_dual_regulator,
     solve_regulator,
@@ -65,6 +66,7 @@ __all__ = [
     "combine",
     "constant",
     "design",
+    "dual_regulator_residual",
     "errors",
     "jordan",
     "oscillation",

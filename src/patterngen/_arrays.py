@@ -76,24 +76,21 @@ def frozen(arr: np.ndarray) -> np.ndarray:
     return out
 
 
-def relative_residual(residual: np.ndarray, *terms) -> float:
-    """Frobenius norm of ``residual`` over the size of the equation's terms.
+def relative_residual(residual: np.ndarray, coefficients, unknowns, rhs=None) -> float:
+    """Normwise backward error of a linear matrix equation ``L(unknowns) = rhs``.
 
-    Each term is an array, or a tuple of arrays standing for their product, whose size is
-    then the product of their norms (``(Λ, Y)`` for ``ΛY``). The rounding error of an
-    evaluated residual is of size ``eps`` times this scale, so the ratio is comparable
-    across scalings, and it stays meaningful when the products themselves cancel.
+    ``‖residual‖_F / ((Σ ‖coefficient‖_F) · ‖unknowns‖_F + ‖rhs‖_F)``: the residual over
+    the size of the rounding errors made in evaluating it. Unlike a ratio to the norms of
+    the products, it stays meaningful when those products are all small (Λ = 0, A = 0).
 
     Examples
     --------
-    >>> relative_residual(np.array([1e-16]), (np.eye(1), np.ones(1)), np.ones(1))
-    5e-17
+    >>> A, B, X, U = np.zeros((1, 1)), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1))
+    >>> relative_residual(np.array([1e-16]), (A, B), (X, U))  # residual of A X + B U = 0
+    1e-16
     """
-    scale = 0.0
-    for t in terms:
-        factors = t if isinstance(t, tuple) else (t,)
-        scale += float(np.prod([np.linalg.norm(f) for f in factors]))
+    coef = sum(float(np.linalg.norm(c)) for c in coefficients)
+    unk = float(np.sqrt(sum(float(np.linalg.norm(u)) ** 2 for u in unknowns)))
+    scale = coef * unk + (0.0 if rhs is None else float(np.linalg.norm(rhs)))
     norm = float(np.linalg.norm(residual))
-    if scale == 0.0:
-        return norm
-    return norm / scale
+    return norm / scale if scale > 0.0 else norm

@@ -70,11 +70,15 @@ class TargetPattern:
             raise PatternAssumptionError(
                 f"Assumption 1 fails: Λ has the stable eigenvalue {txt} (real part < 0); a "
                 "steady-state pattern cannot contain a decaying mode",
-                assumption="1", matrix="Lam", mode=complex(lam))
+                assumption="1",
+                matrix="Lam",
+                mode=complex(lam),
+            )
         object.__setattr__(self, "Lam", Lam)
         if self.Pi is not None:
-            object.__setattr__(self, "Pi", as_matrix(self.Pi, "Pi", (None, r),
-                                                     hint="columns of Π = r = rows of Λ"))
+            object.__setattr__(
+                self, "Pi", as_matrix(self.Pi, "Pi", (None, r), hint="columns of Π = r = rows of Λ")
+            )
 
     @property
     def r(self) -> int:
@@ -107,7 +111,9 @@ class TargetPattern:
         return np.stack([M @ (sla.expm(self.Lam * tk) @ rho) for tk in t])
 
 
-def oscillation(omega: float, amplitudes: Sequence[float], phases: Sequence[float]) -> TargetPattern:
+def oscillation(
+    omega: float, amplitudes: Sequence[float], phases: Sequence[float]
+) -> TargetPattern:
     """Oscillation ``p_i(t) → α a_i sin(ω t + b_i + τ)`` (Section II-B).
 
     ``Λ = [[0, ω], [−ω, 0]]`` and ``Π_i = [a_i cos b_i, a_i sin b_i]``; phases in radians.
@@ -177,7 +183,7 @@ def combine(*patterns: TargetPattern) -> TargetPattern:
 
     Examples
     --------
-    >>> pat = combine(oscillation(2.0, [1.0], [0.0]), ramp([1.0], [0.0]))
+    >>> pat = combine(oscillation(2.0, [1.0], [0.0]), ramp([1.0]))
     >>> pat.r, pat.Pi.shape
     (4, (1, 4))
     """

@@ -99,8 +99,11 @@ class GeneralizedPlant:
             Cp = as_matrix(Cp, "Cp", (None, n), hint="columns of Cp = n = rows of A")
             Dp = np.zeros((Cp.shape[0], nu)) if Dp is None else Dp
             Dp = as_matrix(Dp, "Dp", (Cp.shape[0], nu), hint="Dp is (rows of Cp) × n_u")
-        for name, value in zip(("A", "B1", "B2", "C1", "D1", "C2", "D2", "Cp", "Dp"),
-                               (A, B1, B2, C1, D1, C2, D2, Cp, Dp), strict=True):
+        for name, value in zip(
+            ("A", "B1", "B2", "C1", "D1", "C2", "D2", "Cp", "Dp"),
+            (A, B1, B2, C1, D1, C2, D2, Cp, Dp),
+            strict=True,
+        ):
             object.__setattr__(self, name, value)
 
     # -- sizes ---------------------------------------------------------------------------
@@ -153,13 +156,26 @@ class GeneralizedPlant:
         A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
         nw, nz = B.shape[1] - ncon, C.shape[0] - nmeas
         if nw < 1 or nz < 1:
-            raise DimensionError(f"StateSpace with {B.shape[1]} inputs and {C.shape[0]} outputs "
-                                 f"cannot hold ncon={ncon} controls and nmeas={nmeas} outputs")
+            raise DimensionError(
+                f"StateSpace with {B.shape[1]} inputs and {C.shape[0]} outputs "
+                f"cannot hold ncon={ncon} controls and nmeas={nmeas} outputs"
+            )
         if np.any(D[:nz, :nw]) or np.any(D[nz:, nw:]):
-            raise DimensionError("the StateSpace has a nonzero D11 (z from w) or D22 (y from u) "
-                                 "block; plant (1) has neither")
-        return cls(A=A, B1=B[:, :nw], B2=B[:, nw:], C1=C[:nz], D1=D[:nz, nw:], C2=C[nz:],
-                   D2=D[nz:, :nw], Cp=Cp, Dp=Dp)
+            raise DimensionError(
+                "the StateSpace has a nonzero D11 (z from w) or D22 (y from u) "
+                "block; plant (1) has neither"
+            )
+        return cls(
+            A=A,
+            B1=B[:, :nw],
+            B2=B[:, nw:],
+            C1=C[:nz],
+            D1=D[:nz, nw:],
+            C2=C[nz:],
+            D2=D[nz:, :nw],
+            Cp=Cp,
+            Dp=Dp,
+        )
 
     def to_statespace(self):
         """Return the plant as a python-control ``StateSpace`` from ``[w; u]`` to ``[z; y]``."""
@@ -167,14 +183,19 @@ class GeneralizedPlant:
 
         B = np.hstack([self.B1, self.B2])
         C = np.vstack([self.C1, self.C2])
-        D = np.block([[np.zeros((self.n_z, self.n_w)), self.D1],
-                      [self.D2, np.zeros((self.n_y, self.n_u))]])
-        return control.ss(self.A, B, C, D,
-                          inputs=[f"w[{i}]" for i in range(self.n_w)]
-                          + [f"u[{i}]" for i in range(self.n_u)],
-                          outputs=[f"z[{i}]" for i in range(self.n_z)]
-                          + [f"y[{i}]" for i in range(self.n_y)],
-                          states=[f"x[{i}]" for i in range(self.n)], name="plant")
+        D = np.block(
+            [[np.zeros((self.n_z, self.n_w)), self.D1], [self.D2, np.zeros((self.n_y, self.n_u))]]
+        )
+        return control.ss(
+            self.A,
+            B,
+            C,
+            D,
+            inputs=[f"w[{i}]" for i in range(self.n_w)] + [f"u[{i}]" for i in range(self.n_u)],
+            outputs=[f"z[{i}]" for i in range(self.n_z)] + [f"y[{i}]" for i in range(self.n_y)],
+            states=[f"x[{i}]" for i in range(self.n)],
+            name="plant",
+        )
 
     # -- assumptions ---------------------------------------------------------------------
     def assumptions(self, X: np.ndarray | None = None) -> AssumptionReport:
@@ -197,8 +218,9 @@ class GeneralizedPlant:
         checks = list(self._base_checks)
         if X is not None:
             X = as_matrix(X, "X", (self.n, None))
-            checks.insert(0, _stabilizable("2(i)", "(A, [B2, −X])", self._subspaces,
-                                           np.hstack([self.B2, -X])))
+            checks.insert(
+                0, _stabilizable("2(i)", "(A, [B2, −X])", self._subspaces, np.hstack([self.B2, -X]))
+            )
         return AssumptionReport(tuple(checks))
 
     @cached_property
@@ -216,12 +238,22 @@ class GeneralizedPlant:
             _detectable("3(i)", "(C1, A)", self.C1, A),
             _stabilizable("3(ii)", "(A, B2)", A, self.B2),
             _detectable("3(ii)", "(C2, A)", self.C2, A),
-            _orthogonal("3(iii)", "D1ᵀ[C1 D1] = [0 I]", "D1", self.D1.T @ C1D1,
-                        np.hstack([np.zeros((nu, n)), np.eye(nu)]),
-                        np.linalg.norm(self.D1) * np.linalg.norm(C1D1)),
-            _orthogonal("3(iv)", "D2[B1ᵀ D2ᵀ] = [0 I]", "D2", self.D2 @ B1D2,
-                        np.hstack([np.zeros((ny, n)), np.eye(ny)]),
-                        np.linalg.norm(self.D2) * np.linalg.norm(B1D2)),
+            _orthogonal(
+                "3(iii)",
+                "D1ᵀ[C1 D1] = [0 I]",
+                "D1",
+                self.D1.T @ C1D1,
+                np.hstack([np.zeros((nu, n)), np.eye(nu)]),
+                np.linalg.norm(self.D1) * np.linalg.norm(C1D1),
+            ),
+            _orthogonal(
+                "3(iv)",
+                "D2[B1ᵀ D2ᵀ] = [0 I]",
+                "D2",
+                self.D2 @ B1D2,
+                np.hstack([np.zeros((ny, n)), np.eye(ny)]),
+                np.linalg.norm(self.D2) * np.linalg.norm(B1D2),
+            ),
         )
 
 
@@ -259,7 +291,7 @@ class AssumptionCheck:
 
 @dataclass(frozen=True)
 class AssumptionReport:
-    """The outcome of every assumption check on a plant; see :meth:`GeneralizedPlant.assumptions`."""
+    """The outcome of every assumption check; see :meth:`GeneralizedPlant.assumptions`."""
 
     checks: tuple[AssumptionCheck, ...]
 
@@ -280,8 +312,11 @@ class AssumptionReport:
         return [c for c in self.checks if not labels or any(c.label.startswith(x) for x in labels)]
 
     def __str__(self) -> str:
-        rows = [f"Assumption {c.label:7s} {c.statement:32s} "
-                f"{'holds' if c.holds else 'FAILS: ' + c.detail}" for c in self.checks]
+        rows = [
+            f"Assumption {c.label:7s} {c.statement:32s} "
+            f"{'holds' if c.holds else 'FAILS: ' + c.detail}"
+            for c in self.checks
+        ]
         return "\n".join(rows)
 
 
@@ -294,27 +329,46 @@ def _format_mode(m: Mode) -> str:
 
 def _stabilizable(label, pair, sub: UnstableSubspaces, B) -> AssumptionCheck:
     bad = sub.uncontrollable(B)
-    detail = "" if not bad else (
-        f"Assumption {label} fails: {pair} is not stabilizable: uncontrollable mode "
-        f"{_format_mode(bad[0])} is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))" + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""))
-    return AssumptionCheck(label, f"{pair} stabilizable", not bad, detail, tuple(bad),
-                           StabilizabilityError, pair)
+    detail = (
+        ""
+        if not bad
+        else (
+            f"Assumption {label} fails: {pair} is not stabilizable: uncontrollable mode "
+            f"{_format_mode(bad[0])} is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))"
+            + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else "")
+        )
+    )
+    return AssumptionCheck(
+        label, f"{pair} stabilizable", not bad, detail, tuple(bad), StabilizabilityError, pair
+    )
 
 
 def _detectable(label, pair, C, sub: UnstableSubspaces) -> AssumptionCheck:
     bad = sub.unobservable(C)
-    detail = "" if not bad else (
-        f"Assumption {label} fails: {pair} is not detectable: unobservable mode "
-        f"{_format_mode(bad[0])} is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))" + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""))
-    return AssumptionCheck(label, f"{pair} detectable", not bad, detail, tuple(bad),
-                           DetectabilityError, pair)
+    detail = (
+        ""
+        if not bad
+        else (
+            f"Assumption {label} fails: {pair} is not detectable: unobservable mode "
+            f"{_format_mode(bad[0])} is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))"
+            + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else "")
+        )
+    )
+    return AssumptionCheck(
+        label, f"{pair} detectable", not bad, detail, tuple(bad), DetectabilityError, pair
+    )
 
 
 def _orthogonal(label, statement, matrix, got, want, scale) -> AssumptionCheck:
     err = float(np.linalg.norm(got - want))
     tol = ORTHOGONALITY_RTOL * max(1.0, float(scale))
     holds = err <= tol
-    detail = "" if holds else (
-        f"Assumption {label} fails: {statement} is violated by {err:.3g} (Frobenius); "
-        "Theorem 2 needs it; use method='lmi' (Theorem 1) for such plants")
+    detail = (
+        ""
+        if holds
+        else (
+            f"Assumption {label} fails: {statement} is violated by {err:.3g} (Frobenius); "
+            "Theorem 2 needs it; use method='lmi' (Theorem 1) for such plants"
+        )
+    )
     return AssumptionCheck(label, statement, holds, detail, (), OrthogonalityError, matrix)

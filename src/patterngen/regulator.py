@@ -83,8 +83,10 @@ class RegulatorSolutionSet:
     def point(self, coefficients) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(X, U) + Σ_k c_k (X_k, U_k)``."""
         c = np.asarray(coefficients, dtype=float).reshape(self.dimension)
-        return (self.X + np.tensordot(c, self.X_basis, 1),
-                self.U + np.tensordot(c, self.U_basis, 1))
+        return (
+            self.X + np.tensordot(c, self.X_basis, 1),
+            self.U + np.tensordot(c, self.U_basis, 1),
+        )
 
 
 def regulator_residual(plant: GeneralizedPlant, pattern: TargetPattern, X, U) -> dict[str, float]:
@@ -103,10 +105,10 @@ def regulator_residual(plant: GeneralizedPlant, pattern: TargetPattern, X, U) ->
     X = as_matrix(X, "X", (plant.n, pattern.r))
     U = as_matrix(U, "U", (plant.n_u, pattern.r))
     A, B2, Lam = plant.A, plant.B2, pattern.Lam
-    out = {"regulator": relative_residual(X @ Lam - A @ X - B2 @ U, (X, Lam), (A, X), (B2, U))}
+    out = {"regulator": relative_residual(X @ Lam - A @ X - B2 @ U, (Lam, A, B2), (X, U))}
     if pattern.Pi is not None and plant.Cp is not None:
         Cp, Dp, Pi = plant.Cp, plant.Dp, pattern.Pi
-        out["regulator_pi"] = relative_residual(Cp @ X + Dp @ U - Pi, (Cp, X), (Dp, U), Pi)
+        out["regulator_pi"] = relative_residual(Cp @ X + Dp @ U - Pi, (Cp, Dp), (X, U), Pi)
     return out
 
 
@@ -156,11 +158,14 @@ def solve_regulator(
     n, nu, r = plant.n, plant.n_u, pattern.r
     if pattern.Pi is not None:
         if plant.Cp is None:
-            raise DimensionError("the pattern has Π but the plant has no Cp; give Cp (and Dp) "
-                                 "or pass (X, U) directly")
+            raise DimensionError(
+                "the pattern has Π but the plant has no Cp; give Cp (and Dp) "
+                "or pass (X, U) directly"
+            )
         if pattern.Pi.shape[0] != plant.n_p:
-            raise DimensionError(f"matrix Pi has {pattern.Pi.shape[0]} rows but Cp has "
-                                 f"{plant.n_p}; both are n_p")
+            raise DimensionError(
+                f"matrix Pi has {pattern.Pi.shape[0]} rows but Cp has {plant.n_p}; both are n_p"
+            )
     if method not in ("auto", "feedback", "kron"):
         raise ValueError(f"unknown method {method!r}; choose 'auto', 'feedback' or 'kron'")
     if method != "kron" and K is None:
@@ -188,7 +193,9 @@ def solve_regulator(
     if not res <= FEASIBILITY_RTOL:
         raise RegulatorInfeasibleError(
             f"regulator equation (9) has no solution: relative residual {res:.2e} of the "
-            f"least-squares (X, U) exceeds {FEASIBILITY_RTOL:.0e}", residual=res)
+            f"least-squares (X, U) exceeds {FEASIBILITY_RTOL:.0e}",
+            residual=res,
+        )
     check = plant.assumptions(X).checks[0]
     return RegulatorSolutionSet(X, U, Xb, Ub, res, check, used)
 
@@ -208,7 +215,7 @@ def _feedback_system(plant, pattern, K):
     Lu = Ub.reshape(nu * r, m)
     if pattern.Pi is None:
         return Lx, Lu, np.zeros((0, m)), np.zeros(0)
-    G = (np.einsum("pn,nrm->prm", plant.Cp, Xb) + np.einsum("pu,urm->prm", plant.Dp, Ub))
+    G = np.einsum("pn,nrm->prm", plant.Cp, Xb) + np.einsum("pu,urm->prm", plant.Dp, Ub)
     return Lx, Lu, G.reshape(plant.n_p * r, m), pattern.Pi.ravel()
 
 
@@ -218,10 +225,13 @@ def _kron_system(plant, pattern):
     if (n + nu) * r > KRON_MAX:
         raise RegulatorInfeasibleError(
             f"(A, B2) is not stabilizable and (n + n_u)·r = {(n + nu) * r} exceeds the dense "
-            f"fallback limit {KRON_MAX}; give (X, U) directly", residual=float("nan"))
+            f"fallback limit {KRON_MAX}; give (X, U) directly",
+            residual=float("nan"),
+        )
     Ir = np.eye(r)
-    top = np.hstack([np.kron(np.eye(n), pattern.Lam.T) - np.kron(plant.A, Ir),
-                     -np.kron(plant.B2, Ir)])  # X Λ − A X − B2 U = 0
+    top = np.hstack(
+        [np.kron(np.eye(n), pattern.Lam.T) - np.kron(plant.A, Ir), -np.kron(plant.B2, Ir)]
+    )  # X Λ − A X − B2 U = 0
     Lx = np.hstack([np.eye(n * r), np.zeros((n * r, nu * r))])
     Lu = np.hstack([np.zeros((nu * r, n * r)), np.eye(nu * r)])
     if pattern.Pi is None:
@@ -249,9 +259,9 @@ def _min_norm_u(theta0, N, Lx, Lu):
     Mu = Lu @ N
     alpha, *_ = sla.lstsq(Mu, -(Lu @ theta0))
     theta = theta0 + N @ alpha
-    Uu, s, Vt = sla.svd(Mu, full_matrices=True)
+    _, s, Vt = sla.svd(Mu, full_matrices=True)
     tol = max(Mu.shape) * np.finfo(float).eps * (s[0] if s.size else 1.0) * 100
-    null = Vt[int(np.sum(s > tol)):].T  # directions that leave U unchanged
+    null = Vt[int(np.sum(s > tol)) :].T  # directions that leave U unchanged
     if null.shape[1]:
         beta, *_ = sla.lstsq(Lx @ N @ null, -(Lx @ theta))
         theta = theta + N @ null @ beta
@@ -285,7 +295,7 @@ def dual_regulator_basis(A, C2, Lam, F) -> np.ndarray:
 
 def dual_regulator_residual(A, C2, Lam, Y, V) -> float:
     """Relative residual of (25), ``Λ Y − Y A − V C2``."""
-    return relative_residual(Lam @ Y - Y @ A - V @ C2, (Lam, Y), (Y, A), (V, C2))
+    return relative_residual(Lam @ Y - Y @ A - V @ C2, (Lam, A, C2), (Y, V))
 
 
 @dataclass(frozen=True)
@@ -313,8 +323,9 @@ class DualRegulatorSolutionSet:
         return self.Y_basis.shape[0]
 
 
-def solve_dual_regulator(plant: GeneralizedPlant, pattern: TargetPattern, *, F=None
-                         ) -> DualRegulatorSolutionSet:
+def solve_dual_regulator(
+    plant: GeneralizedPlant, pattern: TargetPattern, *, F=None
+) -> DualRegulatorSolutionSet:
     """Solve the dual regulator equation (25), ``Λ Y = Y A + V C2``, for its solution set.
 
     Correct when spec(A) ∩ spec(Λ) ≠ ∅: Y is never obtained by inverting ``Y ↦ ΛY − YA``.

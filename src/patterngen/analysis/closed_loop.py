@@ -28,8 +28,10 @@ def controller_arrays(controller, plant: GeneralizedPlant) -> tuple[np.ndarray, 
     """
     if hasattr(controller, "A") and hasattr(controller, "dt"):
         if controller.dt not in (0, None):
-            raise DimensionError(f"the controller is discrete-time (dt = {controller.dt}); "
-                                 "plant (1) is continuous-time")
+            raise DimensionError(
+                f"the controller is discrete-time (dt = {controller.dt}); "
+                "plant (1) is continuous-time"
+            )
         mats = (controller.A, controller.B, controller.C, controller.D)
     elif isinstance(controller, dict):
         missing = [k for k in "ABCD" if k not in controller]
@@ -40,8 +42,9 @@ def controller_arrays(controller, plant: GeneralizedPlant) -> tuple[np.ndarray, 
         try:
             mats = tuple(controller)
         except TypeError as e:
-            raise DimensionError("controller should be a StateSpace, a dict or an (A, B, C, D) "
-                                 "tuple") from e
+            raise DimensionError(
+                "controller should be a StateSpace, a dict or an (A, B, C, D) tuple"
+            ) from e
         if len(mats) != 4:
             raise DimensionError(f"controller tuple has {len(mats)} entries, expected (A, B, C, D)")
     if np.size(mats[0]) == 0:  # a static gain u = D_K y
@@ -51,10 +54,18 @@ def controller_arrays(controller, plant: GeneralizedPlant) -> tuple[np.ndarray, 
         nk = Ak.shape[0]
         if Ak.shape != (nk, nk):
             raise DimensionError(f"matrix controller A should be square, got shape {Ak.shape}")
-        Bk = as_matrix(mats[1], "controller B", (nk, plant.n_y),
-                       hint="the controller's input is y, so B has n_y columns")
-        Ck = as_matrix(mats[2], "controller C", (plant.n_u, nk),
-                       hint="the controller's output is u, so C has n_u rows")
+        Bk = as_matrix(
+            mats[1],
+            "controller B",
+            (nk, plant.n_y),
+            hint="the controller's input is y, so B has n_y columns",
+        )
+        Ck = as_matrix(
+            mats[2],
+            "controller C",
+            (plant.n_u, nk),
+            hint="the controller's output is u, so C has n_u rows",
+        )
     Dk = as_matrix(mats[3], "controller D", (plant.n_u, plant.n_y))
     return Ak, Bk, Ck, Dk
 
@@ -82,8 +93,15 @@ class ClosedLoop:
 def closed_loop(plant: GeneralizedPlant, controller) -> ClosedLoop:
     """Interconnect ``plant`` and ``controller`` (from y to u), eq. (1) with ``u = K̊ y``."""
     Ak, Bk, Ck, Dk = controller_arrays(controller, plant)
-    A, B1, B2, C1, D1, C2, D2 = (plant.A, plant.B1, plant.B2, plant.C1, plant.D1, plant.C2,
-                                 plant.D2)
+    A, B1, B2, C1, D1, C2, D2 = (
+        plant.A,
+        plant.B1,
+        plant.B2,
+        plant.C1,
+        plant.D1,
+        plant.C2,
+        plant.D2,
+    )
     nk = Ak.shape[0]
     Cy = np.hstack([C2, np.zeros((plant.n_y, nk))])
     Dy = D2

@@ -97,8 +97,9 @@ class TransientCost:
         return self.admissibility.admissible
 
 
-def check_admissible(plant: GeneralizedPlant, pattern: TargetPattern, controller, *, X=None
-                     ) -> AdmissibilityReport:
+def check_admissible(
+    plant: GeneralizedPlant, pattern: TargetPattern, controller, *, X=None
+) -> AdmissibilityReport:
     """Test the eigenstructure conditions (3) of Definition 1 for ``controller``.
 
     Parameters
@@ -127,8 +128,9 @@ def check_admissible(plant: GeneralizedPlant, pattern: TargetPattern, controller
     return _analyze(plant, pattern, closed_loop(plant, controller), X)[0]
 
 
-def transient_cost(plant: GeneralizedPlant, pattern: TargetPattern, controller, *, X=None
-                   ) -> TransientCost:
+def transient_cost(
+    plant: GeneralizedPlant, pattern: TargetPattern, controller, *, X=None
+) -> TransientCost:
     """The transient cost γ(K̊) = ‖𝔉_s‖²₂ (5) of any LTI controller, independently of its design.
 
     Parameters
@@ -165,8 +167,14 @@ def transient_cost(plant: GeneralizedPlant, pattern: TargetPattern, controller, 
     As, Bs, Cs, Ds = S22, b[r:], c[:, :r] @ Z_sep + c[:, r:], cl.D
     scale = max(1.0, float(np.linalg.norm(cl.C)) * float(np.linalg.norm(cl.B)))
     if np.linalg.norm(Ds) > 1e-12 * scale:
-        return TransientCost(math.inf, "infinite: the transient has a direct term D1·D_K·D2 ≠ 0 "
-                             "(an impulse in z)", report, W, Za, (As, Bs, Cs, Ds))
+        return TransientCost(
+            math.inf,
+            "infinite: the transient has a direct term D1·D_K·D2 ≠ 0 (an impulse in z)",
+            report,
+            W,
+            Za,
+            (As, Bs, Cs, Ds),
+        )
     Wc = sla.solve_continuous_lyapunov(As, -Bs @ Bs.T)
     cost = float(np.trace(Cs @ Wc @ Cs.T))
     return TransientCost(cost, "", report, W, Za, (As, Bs, Cs, Ds))
@@ -180,21 +188,32 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
     order = np.argsort(-eigs.real, kind="stable")
     scale = max(1.0, float(np.linalg.norm(A, 1)))
     if N < r:
-        return _fail("spectrum", f"the closed loop has {N} states, fewer than r = {r}", eigs,
-                     np.zeros(0)), None
+        return _fail(
+            "spectrum", f"the closed loop has {N} states, fewer than r = {r}", eigs, np.zeros(0)
+        ), None
     pat, tra = eigs[order[:r]], eigs[order[r:]]
     stab_tol = 1e-9 * scale
     if tra.size and tra[0].real >= -stab_tol:
-        return _fail("spectrum", f"besides the r = {r} pattern modes the closed loop has the mode "
-                     f"{_fmt(tra[0])}, which is not stable", pat, tra), None
+        return _fail(
+            "spectrum",
+            f"besides the r = {r} pattern modes the closed loop has the mode "
+            f"{_fmt(tra[0])}, which is not stable",
+            pat,
+            tra,
+        ), None
     mismatch = _match(pat, pattern.eigenvalues(), scale, pattern.Lam)
     if mismatch:
         return _fail("pattern modes", mismatch, pat, tra), None
     cut = (pat[-1].real + tra[0].real) / 2 if tra.size else -np.inf
     T, Q, sdim = sla.schur(A, output="real", sort=lambda z: z.real > cut)
     if sdim != r:
-        return _fail("spectrum", f"could not separate {r} pattern modes from the rest "
-                     f"(ordered Schur form selected {sdim})", pat, tra), None
+        return _fail(
+            "spectrum",
+            f"could not separate {r} pattern modes from the rest "
+            f"(ordered Schur form selected {sdim})",
+            pat,
+            tra,
+        ), None
     S11, S12, S22 = T[:r, :r], T[:r, r:], T[r:, r:]
     Z = sla.solve_sylvester(S11, -S22, -S12) if N > r else np.zeros((r, 0))
     Q1 = Q[:, :r]
@@ -207,7 +226,7 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
     return report, (Z, S22, Q, M)
 
 
-def _eigenstructure(S11, pattern, cl, Q1, X, plant):
+def _eigenstructure(S11, pattern, cl, Q1, X, plant, *, use_pi=True):
     """Find M with S11 M = M Λ (and Π = H Q1 M, X = Q1[:n] M when required).
 
     Each block of equations is scaled to unit size (the Sylvester block by ‖A_cl‖, the
@@ -217,18 +236,31 @@ def _eigenstructure(S11, pattern, cl, Q1, X, plant):
     Ir = np.eye(r)
     acl = max(1.0, float(np.linalg.norm(cl.A, 1)))
     # row-major vec: vec(S11 M − M Λ) = (S11 ⊗ I − I ⊗ Λᵀ) vec M
-    blocks = [(np.kron(S11, Ir) - np.kron(Ir, pattern.Lam.T), np.zeros(r * r), acl,
-               "eigenstructure", "A_cl X_cl = X_cl Λ")]
-    if pattern.Pi is not None and cl.H is not None:
+    blocks = [
+        (
+            np.kron(S11, Ir) - np.kron(Ir, pattern.Lam.T),
+            np.zeros(r * r),
+            acl,
+            "eigenstructure",
+            "A_cl X_cl = X_cl Λ",
+        )
+    ]
+    if use_pi and pattern.Pi is not None and cl.H is not None:
         HQ = cl.H @ Q1
         s = max(1.0, float(np.linalg.norm(HQ)), float(np.linalg.norm(pattern.Pi)))
-        blocks.append((np.kron(HQ, Ir), pattern.Pi.ravel(), s, "pattern output",
-                       "Π = H_cl X_cl"))
+        blocks.append((np.kron(HQ, Ir), pattern.Pi.ravel(), s, "pattern output", "Π = H_cl X_cl"))
     if X is not None:
         X = np.asarray(X, dtype=float)
         s = max(1.0, float(np.linalg.norm(X)))
-        blocks.append((np.kron(Q1[: plant.n], Ir), X.ravel(), s, "state pattern",
-                       "the plant part of X_cl equals X"))
+        blocks.append(
+            (
+                np.kron(Q1[: plant.n], Ir),
+                X.ravel(),
+                s,
+                "state pattern",
+                "the plant part of X_cl equals X",
+            )
+        )
     G = np.vstack([b[0] / b[2] for b in blocks])
     g = np.concatenate([b[1] / b[2] for b in blocks])
     Uu, s, Vt = sla.svd(G, full_matrices=True)
@@ -240,12 +272,37 @@ def _eigenstructure(S11, pattern, cl, Q1, X, plant):
     for block, b, scale, cond, text in blocks:
         res = np.linalg.norm(block @ m - b) / (scale * max(np.linalg.norm(m), 1.0))
         if res > EIGENSTRUCTURE_RTOL:
-            return None, (f"no closed-loop eigenvector matrix X_cl satisfies {text} "
-                          f"(relative residual {res:.1e})"), cond
+            return (
+                None,
+                (
+                    f"no closed-loop eigenvector matrix X_cl satisfies {text} "
+                    f"(relative residual {res:.1e})"
+                ),
+                cond,
+            )
     M = m.reshape(r, r)
     if np.linalg.cond(M) > RANK_COND_MAX:
-        return None, ("the closed-loop Λ-eigenvectors X_cl are rank deficient: the pattern modes "
-                      "do not have the Jordan structure of Λ"), "eigenstructure"
+        if (
+            len(blocks) > 1
+            and _eigenstructure(S11, pattern, cl, Q1, None, plant, use_pi=False)[0] is not None
+        ):
+            cond, text = blocks[1][3], blocks[1][4]
+            return (
+                None,
+                (
+                    f"{text} holds only for a rank-deficient X_cl: the closed loop has "
+                    "the modes of Λ but not the required pattern"
+                ),
+                cond,
+            )
+        return (
+            None,
+            (
+                "the closed-loop Λ-eigenvectors X_cl are rank deficient: the pattern modes "
+                "do not have the Jordan structure of Λ"
+            ),
+            "eigenstructure",
+        )
     return M, "", ""
 
 
@@ -259,9 +316,11 @@ def _match(pat, lam, scale, Lam):
     i, j = linear_sum_assignment(D)
     worst = int(np.argmax(D[i, j]))
     if D[i[worst], j[worst]] > tol:
-        return (f"the r = {lam.size} slowest closed-loop modes do not match eig(Λ): mode "
-                f"{_fmt(pat[i[worst]])} is {D[i[worst], j[worst]]:.2e} from the nearest "
-                f"eigenvalue {_fmt(lam[j[worst]])} of Λ")
+        return (
+            f"the r = {lam.size} slowest closed-loop modes do not match eig(Λ): mode "
+            f"{_fmt(pat[i[worst]])} is {D[i[worst], j[worst]]:.2e} from the nearest "
+            f"eigenvalue {_fmt(lam[j[worst]])} of Λ"
+        )
     return ""
 
 

@@ -10,8 +10,9 @@ __all__ = ["METHODS", "DesignResult", "design", "varrho"]
 METHODS = ("riccati",)
 
 
-def design(plant, pattern, X=None, U=None, *, method: str = "riccati", verify: str = "structure",
-           **options) -> DesignResult:
+def design(
+    plant, pattern, X=None, U=None, *, method: str = "riccati", verify: str = "structure", **options
+) -> DesignResult:
     """Design the optimal pattern-generation controller for ``plant`` and ``pattern``.
 
     Parameters
@@ -54,8 +55,8 @@ def design(plant, pattern, X=None, U=None, *, method: str = "riccati", verify: s
     >>> from patterngen.examples import double_integrator
     >>> plant, pattern, X, U = double_integrator()
     >>> result = pg.design(plant, pattern, X=X, U=U)
-    >>> round(result.cost, 6)
-    4.0
+    >>> round(result.cost, 6)  # 2√2: the block may come to rest anywhere
+    2.828427
     >>> result.controller.nstates
     3
     """

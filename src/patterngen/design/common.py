@@ -14,11 +14,14 @@ __all__ = ["check_types", "resolve_xu"]
 def check_types(plant, pattern) -> None:
     """Refuse anything but a GeneralizedPlant and a TargetPattern, with a hint."""
     if not isinstance(plant, GeneralizedPlant):
-        raise DimensionError(f"plant should be a patterngen.GeneralizedPlant, got "
-                             f"{type(plant).__name__}; see GeneralizedPlant.from_statespace")
+        raise DimensionError(
+            f"plant should be a patterngen.GeneralizedPlant, got "
+            f"{type(plant).__name__}; see GeneralizedPlant.from_statespace"
+        )
     if not isinstance(pattern, TargetPattern):
-        raise DimensionError(f"pattern should be a patterngen.TargetPattern, got "
-                             f"{type(pattern).__name__}")
+        raise DimensionError(
+            f"pattern should be a patterngen.TargetPattern, got {type(pattern).__name__}"
+        )
 
 
 def resolve_xu(plant: GeneralizedPlant, pattern: TargetPattern, X, U, *, K=None):
@@ -38,8 +41,10 @@ def resolve_xu(plant: GeneralizedPlant, pattern: TargetPattern, X, U, *, K=None)
         raise DimensionError("give both X and U, or neither (then (9) is solved from Π)")
     if X is None:
         if pattern.Pi is None or plant.Cp is None:
-            raise DimensionError("no (X, U) given and the regulator equation (9) cannot be "
-                                 "solved: it needs the pattern's Π and the plant's Cp")
+            raise DimensionError(
+                "no (X, U) given and the regulator equation (9) cannot be "
+                "solved: it needs the pattern's Π and the plant's Cp"
+            )
         sol = solve_regulator(plant, pattern, K=K)
         return sol.X, sol.U, regulator_residual(plant, pattern, sol.X, sol.U)
     X = as_matrix(X, "X", (plant.n, pattern.r), hint="X is n × r")
@@ -51,5 +56,7 @@ def resolve_xu(plant: GeneralizedPlant, pattern: TargetPattern, X, U, *, K=None)
             raise RegulatorEquationError(
                 f"Assumption 2(i) fails: the given (X, U) violate the regulator equation (9) "
                 f"{what}: relative residual {value:.2e} > {FEASIBILITY_RTOL:.0e}",
-                assumption="2(i)", matrix="(X, U)")
+                assumption="2(i)",
+                matrix="(X, U)",
+            )
     return X, U, res

@@ -41,10 +41,14 @@ def controller_48(plant, pattern, X, U, K, F, Vtilde, *, name: str = "pattern_co
     """
     import control
 
-    Ak, Bk, Ck, Dk = controller_48_matrices(plant.A, plant.B2, plant.C2, pattern.Lam, X, U, K,
-                                            F, Vtilde)
+    Ak, Bk, Ck, Dk = controller_48_matrices(
+        plant.A, plant.B2, plant.C2, pattern.Lam, X, U, K, F, Vtilde
+    )
     return control.ss(
-        Ak, Bk, Ck, Dk,
+        Ak,
+        Bk,
+        Ck,
+        Dk,
         inputs=[f"y[{k}]" for k in range(plant.n_y)],
         outputs=[f"u[{k}]" for k in range(plant.n_u)],
         states=[f"xhat[{i}]" for i in range(plant.n)] + [f"xi[{j}]" for j in range(pattern.r)],

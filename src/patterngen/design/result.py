@@ -55,7 +55,8 @@ class DesignResult:
     verification : str
         ``"structure"`` (cheap, Appendix D) or ``"full"`` (independent ``transient_cost``).
     details : Mapping[str, float]
-        Route-specific numbers, e.g. ``cost_dual`` or ``lmi_gap``.
+        Route-specific numbers, e.g. ``cost_dual``, ``lmi_gap``, or ``cost_h2`` (the
+        standard H2 cost ϱ(0, 0), the scale against which cost errors are measured).
     """
 
     plant: GeneralizedPlant
@@ -97,12 +98,15 @@ class DesignResult:
         n, nk = self.plant.n, self.Y_cl.shape[1] - self.plant.n
         w = np.zeros(self.plant.n_w) if w_o is None else np.asarray(w_o, float).reshape(-1)
         x = np.zeros(n) if x0 is None else np.asarray(x0, float).reshape(n)
-        xk = np.zeros(nk) if controller_state0 is None else np.asarray(controller_state0,
-                                                                        float).reshape(nk)
+        xk = (
+            np.zeros(nk)
+            if controller_state0 is None
+            else np.asarray(controller_state0, float).reshape(nk)
+        )
         return self.W @ w + self.Y_cl @ np.concatenate([x, xk])
 
     def steady_state(self, t, rho_o) -> dict[str, np.ndarray]:
-        """The target trajectory (11): ``x → X ξ_o``, ``u → U ξ_o``, ``z → Z ξ_o``, ``ξ_o = e^{Λt}ρ_o``.
+        """The target trajectory (11): x → X ξ_o, u → U ξ_o, z → Z ξ_o with ξ_o = e^{Λt}ρ_o.
 
         Returns a dict with arrays of shape ``(len(t), ·)`` under ``"xi", "x", "u", "z"``
         and, when Π is given, ``"p"``.
@@ -119,7 +123,8 @@ class DesignResult:
         """A readable multi-line summary (what ``patterngen design`` prints)."""
         worst = max(self.residuals.values(), default=0.0)
         spectral = self.closed_loop_poles
-        transient = spectral[np.argsort(-spectral.real)][self.pattern.r:]
+        transient = spectral[np.argsort(-spectral.real)][self.pattern.r :]
+        lam = np.sort_complex(self.pattern.eigenvalues())
         lines = [
             f"patterngen design ({self.method}): n = {self.plant.n}, n_u = {self.plant.n_u}, "
             f"n_y = {self.plant.n_y}, n_w = {self.plant.n_w}, r = {self.pattern.r}",
@@ -130,7 +135,7 @@ class DesignResult:
             f"  controller states       {self.controller.nstates} (x̂: {self.plant.n}, "
             f"ξ: {self.controller.nstates - self.plant.n})",
             f"  slowest transient pole  {_fmt(transient[0]) if transient.size else '-'}",
-            f"  pattern poles           {', '.join(_fmt(z) for z in np.sort_complex(self.pattern.eigenvalues()))}",
+            f"  pattern poles           {', '.join(_fmt(z) for z in lam)}",
             f"  worst residual          {worst:.2e}  ({self.verification} verification)",
         ]
         return "\n".join(lines)

@@ -73,10 +73,8 @@ def design_riccati(
     report = plant.assumptions()
     report.require("3", "2(ii)")
     A, B1, B2, C1, C2, D2 = plant.A, plant.B1, plant.B2, plant.C1, plant.C2, plant.D2
-    lqr = care(A, B2, C1.T @ C1, backend=riccati_backend,
-               name="Riccati equation (47) for 𝒫")
-    kal = care(A.T, C2.T, B1 @ B1.T, backend=riccati_backend,
-               name="Riccati equation (47) for 𝒬")
+    lqr = care(A, B2, C1.T @ C1, backend=riccati_backend, name="Riccati equation (47) for 𝒫")
+    kal = care(A.T, C2.T, B1 @ B1.T, backend=riccati_backend, name="Riccati equation (47) for 𝒬")
     P, K = lqr.P, lqr.K  # 𝒦 = −B2ᵀ𝒫
     Q, F = kal.P, kal.K.T  # 𝓕 = −𝒬C2ᵀ
     X, U, reg = resolve_xu(plant, pattern, X, U, K=K)
@@ -87,49 +85,78 @@ def design_riccati(
     Y = np.tensordot(Vt.ravel(), Yb, 1)
     V = Y @ F - Vt  # Ṽ = Y𝓕 − V (SPEC-NOTES §3)
     primal, dual = varrho(plant, X, U, Y, V, P, Q)
+    h2 = float(np.sum(B1 * (P @ B1)) + np.sum(K * (K @ Q)))  # ϱ(0, 0), the LQG cost
+    ref = max(abs(primal), abs(dual), h2, np.finfo(float).tiny)  # scale of cost errors
     residuals = {
         "riccati_P": lqr.residual,
         "riccati_Q": kal.residual,
         **reg,
         "dual_regulator": dual_regulator_residual(A, C2, pattern.Lam, Y, V),
         "optimality": opt["stationarity"],
-        "cost_primal_dual": abs(primal - dual) / max(abs(primal), abs(dual), 1e-300),
-        "cost_least_squares": abs(opt["objective"] - primal) / max(abs(primal), 1e-300),
+        "cost_primal_dual": abs(primal - dual) / ref,
+        "cost_least_squares": abs(opt["objective"] - primal) / ref,
     }
     _check(residuals)
     controller = controller_48(plant, pattern, X, U, K, F, Vt)
-    poles = np.concatenate([lqr.closed_loop_eigenvalues, pattern.eigenvalues(),
-                            kal.closed_loop_eigenvalues])
-    details = {"cost_dual": dual}
+    poles = np.concatenate(
+        [lqr.closed_loop_eigenvalues, pattern.eigenvalues(), kal.closed_loop_eigenvalues]
+    )
+    details = {"cost_dual": dual, "cost_h2": h2}
     if verify == "full":
         tc = transient_cost(plant, pattern, controller, X=X)
         if tc.cost is None or not np.isfinite(tc.cost):
-            raise VerificationError(f"Theorem 2 controller failed the independent check: {tc.reason}")
-        gap = abs(tc.cost - primal) / max(primal, 1e-300)
+            raise VerificationError(
+                f"Theorem 2 controller failed the independent check: {tc.reason}"
+            )
+        gap = abs(tc.cost - primal) / ref
         residuals["cost_independent"] = gap
         details["cost_independent"] = tc.cost
         if gap > COST_RTOL:
-            raise VerificationError(f"Theorem 2 cost {primal:.10g} disagrees with the independent "
-                                    f"transient_cost {tc.cost:.10g} (relative {gap:.1e})")
+            raise VerificationError(
+                f"Theorem 2 cost {primal:.10g} disagrees with the independent "
+                f"transient_cost {tc.cost:.10g} (relative {gap:.1e})"
+            )
     Ycl = np.hstack([Y, -Y, np.eye(pattern.r)])  # ρ = ξ + Y(x − x̂), Appendix D
     W = Y @ B1 + V @ D2  # (31)
     Z = C1 @ X + plant.D1 @ U  # (12)
     return DesignResult(
-        plant=plant, pattern=pattern, method="riccati", cost=primal,
-        X=frozen(X), U=frozen(U), Y=frozen(Y), V=frozen(V), Vtilde=frozen(Vt),
-        W=frozen(W), Z=frozen(Z), P=P, Q=Q, K=K, F=frozen(F), controller=controller,
-        closed_loop_poles=frozen(poles), Y_cl=frozen(Ycl), residuals=residuals,
-        verification=verify, details=details,
+        plant=plant,
+        pattern=pattern,
+        method="riccati",
+        cost=primal,
+        X=frozen(X),
+        U=frozen(U),
+        Y=frozen(Y),
+        V=frozen(V),
+        Vtilde=frozen(Vt),
+        W=frozen(W),
+        Z=frozen(Z),
+        P=P,
+        Q=Q,
+        K=K,
+        F=frozen(F),
+        controller=controller,
+        closed_loop_poles=frozen(poles),
+        Y_cl=frozen(Ycl),
+        residuals=residuals,
+        verification=verify,
+        details=details,
     )
 
 
 def _check(residuals: dict[str, float]) -> None:
-    limits = {"dual_regulator": DUAL_RTOL, "optimality": 1e-8,
-              "cost_primal_dual": COST_RTOL, "cost_least_squares": COST_RTOL}
+    limits = {
+        "dual_regulator": DUAL_RTOL,
+        "optimality": 1e-8,
+        "cost_primal_dual": COST_RTOL,
+        "cost_least_squares": COST_RTOL,
+    }
     for key, limit in limits.items():
         if not residuals[key] <= limit:
-            raise VerificationError(f"Theorem 2 self-check '{key}' failed: {residuals[key]:.2e} "
-                                    f"> {limit:.0e}; the design was not returned")
+            raise VerificationError(
+                f"Theorem 2 self-check '{key}' failed: {residuals[key]:.2e} "
+                f"> {limit:.0e}; the design was not returned"
+            )
 
 
 def _optimal_vtilde(plant, pattern, X, U, P, K, Q, F):
@@ -155,13 +182,15 @@ def _optimal_vtilde(plant, pattern, X, U, P, K, Q, F):
     D = Ln_pinv @ (N.T @ K @ Lq)
     E = np.zeros((m, r, plant.n_w))
     for i in range(r):
-        E[i * ny:(i + 1) * ny, i, :] = D2  # Ṽ D2 for Ṽ = E_ij
+        E[i * ny : (i + 1) * ny, i, :] = D2  # Ṽ D2 for Ṽ = E_ij
     Delta = Yb @ BF - E
     J1 = np.einsum("rk,mrw->mkw", Lx, Delta).reshape(m, -1)
     J2 = np.einsum("rk,mrq->mkq", Ln, Yb @ Lq).reshape(m, -1)
     J = np.hstack([J1, J2]).T
     b = np.concatenate([c.ravel(), -D.ravel()])
-    const = np.sum(B1 * (P @ B1)) - c.ravel() @ c.ravel() + np.sum(K * (K @ Q)) - D.ravel() @ D.ravel()
+    const = (
+        np.sum(B1 * (P @ B1)) - c.ravel() @ c.ravel() + np.sum(K * (K @ Q)) - D.ravel() @ D.ravel()
+    )
     if J.shape[0] == 0 or not np.any(J):
         v = np.zeros(m)
     else:

@@ -23,7 +23,7 @@ import scipy.linalg as sla
 from .._arrays import frozen
 from ..errors import RiccatiError
 
-__all__ = ["CareSolution", "care", "care_residual"]
+__all__ = ["CareSolution", "care", "care_residual", "refine"]
 
 BACKENDS = ("scipy",)
 
@@ -125,13 +125,13 @@ def care(
     Examples
     --------
     >>> sol = care(np.array([[1.0]]), np.array([[1.0]]), np.array([[0.0]]))
-    >>> float(sol.P[0, 0]), float(sol.K[0, 0])
+    >>> round(float(sol.P[0, 0]), 12), round(float(sol.K[0, 0]), 12)
     (2.0, -2.0)
     """
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
     Q = np.asarray(Q, dtype=float)
-    n, m = B.shape
+    m = B.shape[1]
     Rm = np.eye(m) if R is None else np.asarray(R, dtype=float)
     if backend not in BACKENDS:
         raise ValueError(f"unknown Riccati backend {backend!r}; choose one of {BACKENDS}")
@@ -139,7 +139,39 @@ def care(
         P = sla.solve_continuous_are(A, B, Q, Rm, s=S)
     except (np.linalg.LinAlgError, ValueError) as e:
         raise RiccatiError(f"{name}: scipy's solver failed: {e}") from e
+    P = refine(A, B, Q, R, S, P)
     return _verified(A, B, Q, R, S, P, backend, rtol, name)
+
+
+def refine(A, B, Q, R, S, P, *, steps: int = 2, target: float = 1e-13) -> np.ndarray:
+    """Newton–Kleinman refinement: ``(A + BK)ᵀP⁺ + P⁺(A + BK) + Q + KᵀRK + SK + KᵀSᵀ = 0``.
+
+    Each step costs one Lyapunov solve and, from a stabilizing ``P``, converges
+    quadratically (Kleinman, IEEE TAC 13(1), 1968, doi:10.1109/TAC.1968.1098829). A step is
+    kept only if it lowers the residual, so refinement can never make ``P`` worse.
+    """
+    if not np.all(np.isfinite(P)):
+        return P
+    best, best_res = P, care_residual(A, B, Q, P, R, S)
+    for _ in range(steps):
+        if best_res <= target:
+            break
+        PBS = best @ B if S is None else best @ B + S
+        K = -(PBS.T if R is None else np.linalg.solve(R, PBS.T))
+        Ak = A + B @ K
+        rhs = Q + K.T @ (K if R is None else R @ K)
+        if S is not None:
+            rhs = rhs + S @ K + K.T @ S.T
+        try:
+            Pn = sla.solve_continuous_lyapunov(Ak.T, -rhs)
+        except (np.linalg.LinAlgError, ValueError):
+            break
+        Pn = (Pn + Pn.T) / 2
+        res = care_residual(A, B, Q, Pn, R, S)
+        if not res < best_res:
+            break
+        best, best_res = Pn, res
+    return best
 
 
 def _verified(A, B, Q, R, S, P, backend, rtol, name) -> CareSolution:
@@ -151,14 +183,17 @@ def _verified(A, B, Q, R, S, P, backend, rtol, name) -> CareSolution:
     P = (P + P.T) / 2
     res = care_residual(A, B, Q, P, R, S)
     if not res <= rtol:
-        raise RiccatiError(f"{name}: relative residual {res:.2e} of the {backend} solution "
-                           f"exceeds {rtol:.0e}")
+        raise RiccatiError(
+            f"{name}: relative residual {res:.2e} of the {backend} solution exceeds {rtol:.0e}"
+        )
     PBS = P @ B if S is None else P @ B + S
     K = -(PBS.T if R is None else np.linalg.solve(R, PBS.T))
     eigs = np.linalg.eigvals(A + B @ K)
     worst = eigs[np.argmax(eigs.real)] if eigs.size else None
     if worst is not None and not worst.real < 0:
-        raise RiccatiError(f"{name}: the {backend} solution is not stabilizing: A + BK has "
-                           f"the eigenvalue {worst:.6g}; is (A, B) stabilizable and "
-                           f"(Q, A) free of unobservable imaginary-axis modes?")
+        raise RiccatiError(
+            f"{name}: the {backend} solution is not stabilizing: A + BK has "
+            f"the eigenvalue {worst:.6g}; is (A, B) stabilizable and "
+            f"(Q, A) free of unobservable imaginary-axis modes?"
+        )
     return CareSolution(frozen(P), frozen(K), res, frozen(eigs), backend)

@@ -81,8 +81,10 @@ def uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, tol: float | None = No
     Auc = At[start:, start:]
     values, left = sla.eig(Auc, left=True, right=False)
     vectors = Z[:, start:] @ left
-    return [Mode(complex(v), vectors[:, k] / np.linalg.norm(vectors[:, k])) for k, v in
-            enumerate(values)]
+    return [
+        Mode(complex(v), vectors[:, k] / np.linalg.norm(vectors[:, k]))
+        for k, v in enumerate(values)
+    ]
 
 
 def unobservable_modes(C: np.ndarray, A: np.ndarray, *, tol: float | None = None) -> list[Mode]:

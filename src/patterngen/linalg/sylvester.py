@@ -23,6 +23,8 @@ Comm. ACM 15(9), 1972. doi:10.1145/361573.361582
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
@@ -82,7 +84,9 @@ class PatternSylvester:
                     break
             if found is None:
                 shifted = self.M - t.real * eye if t.imag == 0.0 else self.M - t * eye
-                lu, piv = sla.lu_factor(shifted, check_finite=False)
+                with warnings.catch_warnings():  # singularity is reported below via rcond
+                    warnings.simplefilter("ignore", sla.LinAlgWarning)
+                    lu, piv = sla.lu_factor(shifted, check_finite=False)
                 gecon = lapack.zgecon if np.iscomplexobj(lu) else lapack.dgecon
                 rcond, _ = gecon(lu, anorm, norm="1")
                 if not rcond > min_rcond:

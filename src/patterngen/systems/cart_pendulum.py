@@ -87,14 +87,18 @@ def linear_plant(p: CartPendulum = CartPendulum()) -> GeneralizedPlant:
 
     Examples
     --------
-    >>> linear_plant().A[1, 0]  # (M + m) g / (M ℓ)
+    >>> float(linear_plant().A[1, 0])  # (M + m) g / (M ℓ)
     3.6750000000000003
     """
     M, m, ell, g = p.M, p.m, p.ell, p.g
-    A = np.array([[0.0, 1.0, 0.0, 0.0],
-                  [(M + m) * g / (M * ell), 0.0, 0.0, 0.0],
-                  [0.0, 0.0, 0.0, 1.0],
-                  [-m * g / M, 0.0, 0.0, 0.0]])
+    A = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0],
+            [(M + m) * g / (M * ell), 0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [-m * g / M, 0.0, 0.0, 0.0],
+        ]
+    )
     B1 = np.array([[0.0, 0.0], [p.h_d / (m * ell), 0.0], [0.0, 0.0], [0.0, 0.0]])
     B2 = np.array([[0.0], [-1.0 / (M * ell)], [0.0], [1.0 / M]])
     C1 = np.vstack([p.h_x * np.eye(4), np.zeros((1, 4))])
@@ -109,8 +113,9 @@ def pattern(p: CartPendulum = CartPendulum()) -> TargetPattern:
     return combine(TargetPattern(oscillation(p.omega, [1.0], [0.0]).Lam), jordan(2))
 
 
-def regulator_solution(c: tuple[float, float, float] | str,
-                       p: CartPendulum = CartPendulum()) -> tuple[np.ndarray, np.ndarray]:
+def regulator_solution(
+    c: tuple[float, float, float] | str, p: CartPendulum = CartPendulum()
+) -> tuple[np.ndarray, np.ndarray]:
     """The (X, U) family of Section V-A in (c_o, c_1, c_2), or a Table I category name.
 
     Examples
@@ -121,10 +126,14 @@ def regulator_solution(c: tuple[float, float, float] | str,
     """
     co, c1, c2 = TABLE_I[c] if isinstance(c, str) else c
     w, lo = p.omega, p.ell_o
-    X = np.array([[co, 0.0, 0.0, 0.0],
-                  [0.0, co * w, 0.0, 0.0],
-                  [-co * lo, 0.0, c1, c2],
-                  [0.0, -co * lo * w, 0.0, c1]])
+    X = np.array(
+        [
+            [co, 0.0, 0.0, 0.0],
+            [0.0, co * w, 0.0, 0.0],
+            [-co * lo, 0.0, c1, c2],
+            [0.0, -co * lo * w, 0.0, c1],
+        ]
+    )
     U = np.array([[co * p.f_o, 0.0, 0.0, 0.0]])
     return X, U
 

@@ -1,0 +1,227 @@
+"""The ``patterngen`` command line: the only module that reads files or prints.
+
+    patterngen design SPEC [--method riccati] [--verify structure|full] [--json]
+    patterngen cost SPEC --controller CTRL.json [--json]
+    patterngen check SPEC
+    patterngen demo [double-integrator]
+
+Every error is one line ``error: ...`` on stderr and exit status 2, never a traceback
+(set ``PATTERNGEN_DEBUG=1`` to see one).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .analysis import transient_cost
+from .design import METHODS, DesignResult, design
+from .errors import DimensionError, PatterngenError
+from .pattern import TargetPattern
+from .plant import GeneralizedPlant
+
+__all__ = ["load_spec", "main"]
+
+PLANT_KEYS = ("A", "B1", "B2", "C1", "D1", "C2", "D2")
+OPTIONAL_KEYS = ("Cp", "Dp", "Pi", "X", "U")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2 (argparse prints usage + 2 lines)
+        raise _UsageError(f"{message} (see '{self.prog} --help')")
+
+
+class _UsageError(Exception):
+    pass
+
+
+def load_spec(path: str | Path):
+    """Read a JSON or TOML design spec into ``(plant, pattern, X, U)``.
+
+    The file holds matrices as nested lists under ``A, B1, B2, C1, D1, C2, D2, Lam`` and
+    either ``X, U`` or ``Cp, Pi`` (``Dp`` optional, zero by default).
+    """
+    data = _read_mapping(path, "SPEC")
+    known = set(PLANT_KEYS) | set(OPTIONAL_KEYS) | {"Lam"}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise DimensionError(
+            f"SPEC {path}: unknown key(s) {unknown}; known keys are {sorted(known)}"
+        )
+    missing = [k for k in (*PLANT_KEYS, "Lam") if k not in data]
+    if missing:
+        raise DimensionError(f"SPEC {path}: missing matrix/matrices {missing}")
+    has_xu = "X" in data or "U" in data
+    if not has_xu and not ("Pi" in data and "Cp" in data):
+        raise DimensionError(f"SPEC {path}: give either X and U, or Cp and Pi (Dp optional)")
+    plant = GeneralizedPlant(
+        **{k: data[k] for k in PLANT_KEYS}, Cp=data.get("Cp"), Dp=data.get("Dp")
+    )
+    pattern = TargetPattern(data["Lam"], data.get("Pi"))
+    return plant, pattern, data.get("X"), data.get("U")
+
+
+def _read_mapping(path, what: str) -> dict:
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise DimensionError(f"cannot read {what} file {path}: {e.strerror or e}") from e
+    try:
+        data = tomllib.loads(text) if p.suffix.lower() == ".toml" else json.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
+        kind = "TOML" if p.suffix.lower() == ".toml" else "JSON"
+        raise DimensionError(f"{what} file {path} is not valid {kind}: {e}") from e
+    if not isinstance(data, dict):
+        raise DimensionError(f"{what} file {path} should hold an object of named matrices")
+    return data
+
+
+def _matrix(M) -> list:
+    return np.asarray(M, dtype=float).tolist()
+
+
+def result_to_json(res: DesignResult) -> dict:
+    """The ``--json`` object of ``patterngen design``."""
+    C = res.controller
+    out = {
+        "method": res.method,
+        "cost": res.cost,
+        "X": _matrix(res.X),
+        "U": _matrix(res.U),
+        "Y": _matrix(res.Y),
+        "V": _matrix(res.V),
+        "K": None if res.K is None else _matrix(res.K),
+        "F": None if res.F is None else _matrix(res.F),
+        "W": _matrix(res.W),
+        "Z": _matrix(res.Z),
+        "Vtilde": _matrix(res.Vtilde),
+        "controller": {
+            "A": _matrix(C.A),
+            "B": _matrix(C.B),
+            "C": _matrix(C.C),
+            "D": _matrix(C.D),
+            "states": list(C.state_labels),
+        },
+        "closed_loop_poles": [[float(z.real), float(z.imag)] for z in res.closed_loop_poles],
+        "residuals": {k: float(v) for k, v in res.residuals.items()},
+        "verification": res.verification,
+    }
+    out.update({k: float(v) for k, v in res.details.items()})
+    return out
+
+
+def _cmd_design(args) -> int:
+    plant, pattern, X, U = load_spec(args.spec)
+    res = design(plant, pattern, X=X, U=U, method=args.method, verify=args.verify)
+    if args.json:
+        print(json.dumps(result_to_json(res)))
+    else:
+        print(res.summary())
+    return 0
+
+
+def _cmd_cost(args) -> int:
+    plant, pattern, X, _ = load_spec(args.spec)
+    ctrl = _read_mapping(args.controller, "controller")
+    tc = transient_cost(plant, pattern, ctrl, X=X)
+    finite = tc.cost is not None and math.isfinite(tc.cost)
+    out = {
+        "cost": tc.cost if finite else None,
+        "admissible": tc.admissible,
+        "infinite": tc.cost is not None and not finite,
+        "reason": tc.reason,
+    }
+    if args.json:
+        print(json.dumps(out))
+    elif finite:
+        print(f"transient cost gamma = {tc.cost:.10g} (controller is admissible)")
+    else:
+        print(f"transient cost undefined or infinite: {tc.reason}")
+    return 0
+
+
+def _cmd_check(args) -> int:
+    plant, _, X, _ = load_spec(args.spec)
+    print(plant.assumptions(None if X is None else np.asarray(X, dtype=float)))
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    from .examples import double_integrator
+
+    plant, pattern, X, U = double_integrator()
+    print("Built-in example: the sliding block of Section II-B (ÿ = u + w₁, y = position + w₂),")
+    print("pattern: come to rest at any position (Λ = 0). Theorem 2 design, fully verified:\n")
+    res = design(plant, pattern, X=X, U=U, verify="full")
+    print(res.summary())
+    h2 = design(plant, TargetPattern(pattern.Lam), X=np.zeros_like(X), U=np.zeros_like(U))
+    print(f"\nFor comparison, the standard H2 (LQG) cost, (X, U) = (0, 0): {h2.cost:.10g}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for the docs and the tests)."""
+    parser = _Parser(
+        prog="patterngen",
+        description="Optimal linear control for autonomous "
+        "pattern generation (Ludeke & Iwasaki, IEEE TAC).",
+    )
+    parser.add_argument("--version", action="version", version=f"patterngen {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    d = sub.add_parser("design", help="design the optimal controller for a SPEC file")
+    d.add_argument(
+        "spec",
+        help="JSON or TOML file with A, B1, B2, C1, D1, C2, D2, Lam and either X, U or Cp, Dp, Pi",
+    )
+    d.add_argument("--method", default="riccati", choices=METHODS)
+    d.add_argument("--verify", default="structure", choices=("structure", "full"))
+    d.add_argument("--json", action="store_true", help="print one JSON object")
+    d.set_defaults(func=_cmd_design)
+    c = sub.add_parser("cost", help="transient cost of a given controller")
+    c.add_argument("spec")
+    c.add_argument("--controller", required=True, help="JSON file with A, B, C, D (y to u)")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=_cmd_cost)
+    k = sub.add_parser("check", help="report which of Assumptions 2 and 3 hold")
+    k.add_argument("spec")
+    k.set_defaults(func=_cmd_check)
+    m = sub.add_parser("demo", help="run a built-in example")
+    m.add_argument("name", nargs="?", default="double-integrator", choices=("double-integrator",))
+    m.set_defaults(func=_cmd_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``patterngen`` console script; returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except SystemExit as e:  # --help and --version
+        return int(e.code or 0)
+    except (_UsageError, PatterngenError, ValueError, ArithmeticError, OSError) as e:
+        return _error(str(e))
+    except Exception as e:
+        if os.environ.get("PATTERNGEN_DEBUG"):
+            raise
+        return _error(
+            f"internal error ({type(e).__name__}): {e}; rerun with "
+            "PATTERNGEN_DEBUG=1 for a traceback"
+        )
+
+
+def _error(message: str) -> int:
+    print("error: " + " ".join(message.split()), file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

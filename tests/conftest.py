@@ -1,0 +1,89 @@
+"""Shared generators of random problems for the property tests.
+
+Hypothesis draws the sizes and a seed; numpy builds the matrices from the seed, so every
+failing example is reproducible from the seed that hypothesis prints.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+import patterngen as pg
+
+PATTERN_KINDS = ("oscillation", "constant", "jordan", "mixture", "double-oscillation")
+
+
+def random_orthogonal(rng, k):
+    q, r = np.linalg.qr(rng.standard_normal((k, k)))
+    return q * np.sign(np.diag(r))
+
+
+def random_lam(rng, kind):
+    """A random Λ of the requested kind (Assumption 1 holds by construction)."""
+    w = float(rng.uniform(0.3, 3.0))
+    osc = np.array([[0.0, w], [-w, 0.0]])
+    if kind == "oscillation":
+        return osc
+    if kind == "constant":
+        return np.zeros((1, 1))
+    if kind == "jordan":
+        return np.array([[0.0, 1.0], [0.0, 0.0]])
+    if kind == "double-oscillation":
+        w2 = w * float(rng.uniform(1.3, 2.5))
+        return sla.block_diag(osc, [[0.0, w2], [-w2, 0.0]])
+    return sla.block_diag(osc, [[0.0, 1.0], [0.0, 0.0]])  # the cart-pendulum's Λ
+
+
+def random_plant(rng, n, nu, ny, nwp=None, nzp=None, *, share=None, Cp_rows=0):
+    """A random plant that satisfies Assumption 3 (generically).
+
+    ``share``: a Λ whose spectrum is planted into A (A = S diag(Λ, A₀) S⁻¹), so that
+    spec(A) ∩ spec(Λ) ≠ ∅ as in the cart–pendulum (SPEC-NOTES §3).
+    """
+    nwp = nwp or max(1, n // 2)
+    nzp = nzp or max(1, n // 2)
+    A = rng.standard_normal((n, n))
+    if share is not None and share.shape[0] <= n:
+        k = share.shape[0]
+        A0 = rng.standard_normal((n - k, n - k))
+        S = rng.standard_normal((n, n)) + 2 * np.eye(n)
+        A = S @ sla.block_diag(share, A0) @ np.linalg.inv(S)
+    B2 = rng.standard_normal((n, nu))
+    C2 = rng.standard_normal((ny, n))
+    Ow = random_orthogonal(rng, nwp + ny)
+    Oz = random_orthogonal(rng, nzp + nu)
+    B1 = np.hstack([rng.standard_normal((n, nwp)), np.zeros((n, ny))]) @ Ow
+    D2 = np.hstack([np.zeros((ny, nwp)), np.eye(ny)]) @ Ow
+    C1 = Oz @ np.vstack([rng.standard_normal((nzp, n)), np.zeros((nu, n))])
+    D1 = Oz @ np.vstack([np.zeros((nzp, nu)), np.eye(nu)])
+    Cp = rng.standard_normal((Cp_rows, n)) if Cp_rows else None
+    Dp = rng.standard_normal((Cp_rows, nu)) if Cp_rows else None
+    return pg.GeneralizedPlant(A=A, B1=B1, B2=B2, C1=C1, D1=D1, C2=C2, D2=D2, Cp=Cp, Dp=Dp)
+
+
+def random_problem(seed, n, nu, ny, kind, share=False):
+    """(plant, pattern, X, U) with (X, U) a random member of the regulator solution set."""
+    rng = np.random.default_rng(seed)
+    Lam = random_lam(rng, kind)
+    plant = random_plant(rng, n, nu, ny, share=Lam if share else None)
+    pattern = pg.TargetPattern(Lam)
+    sol = pg.solve_regulator(plant, pattern)
+    X, U = sol.point(rng.standard_normal(sol.dimension))
+    return plant, pattern, X, U
+
+
+def well_conditioned(result, margin=1e-2):
+    """Skip-worthy draws: a transient pole within ``margin`` of the imaginary axis."""
+    poles = result.closed_loop_poles
+    r = result.pattern.r
+    transient = poles[np.argsort(-poles.real)][r:]
+    return transient.size == 0 or transient[0].real < -margin
+
+
+@pytest.fixture
+def double_integrator():
+    from patterngen.examples import double_integrator as di
+
+    return di()
