@@ -60,6 +60,11 @@ def design(
     >>> result.controller.nstates
     3
     """
-    if method == "riccati":
-        return design_riccati(plant, pattern, X, U, verify=verify, **options)
-    raise ValueError(f"unknown design method {method!r}; choose one of {METHODS}")
+    route = _ROUTES.get(method)
+    if route is None:
+        raise ValueError(f"unknown design method {method!r}; choose one of {METHODS}")
+    return route(plant, pattern, X, U, verify=verify, **options)
+
+
+#: method name → route ``f(plant, pattern, X, U, *, verify, **options) -> DesignResult``.
+_ROUTES = {"riccati": design_riccati}
