@@ -7,7 +7,9 @@ from .riccati import design_riccati, varrho
 
 __all__ = ["METHODS", "DesignResult", "design", "varrho"]
 
-METHODS = ("riccati",)
+#: method name → route ``f(plant, pattern, X, U, *, verify, **options) -> DesignResult``.
+_ROUTES = {"riccati": design_riccati}
+METHODS = tuple(_ROUTES)
 
 
 def design(
@@ -64,7 +66,3 @@ def design(
     if route is None:
         raise ValueError(f"unknown design method {method!r}; choose one of {METHODS}")
     return route(plant, pattern, X, U, verify=verify, **options)
-
-
-#: method name → route ``f(plant, pattern, X, U, *, verify, **options) -> DesignResult``.
-_ROUTES = {"riccati": design_riccati}
