@@ -27,6 +27,7 @@ __all__ = [
     "RegulatorEquationError",
     "RegulatorInfeasibleError",
     "RiccatiError",
+    "RiccatiFallbackWarning",
     "SolverError",
     "StabilizabilityError",
     "VerificationError",
@@ -115,6 +116,10 @@ class SolverError(PatterngenError, LinAlgError):
 
 class VerificationError(PatterngenError, LinAlgError):
     """A design failed its own check (residual, spectrum or cost) and was not returned."""
+
+
+class RiccatiFallbackWarning(UserWarning):
+    """A fast Riccati back end failed its checks; the sound scipy back end was used instead."""
 
 
 class MissingDependencyError(PatterngenError, ImportError):

@@ -34,7 +34,8 @@ def design(
         Appendix D (both forms of ϱ). ``"full"`` also evaluates the returned controller
         with the independent :func:`patterngen.transient_cost`.
     **options
-        Route options, e.g. ``riccati_backend="scipy"``.
+        Route options, e.g. ``riccati_backend="auto" | "scipy" | "slicot" | "sign"``
+        (see :func:`patterngen.linalg.care`).
 
     Returns
     -------

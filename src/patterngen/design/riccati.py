@@ -64,7 +64,7 @@ def design_riccati(
     U=None,
     *,
     verify: str = "structure",
-    riccati_backend: str = "scipy",
+    riccati_backend: str = "auto",
 ) -> DesignResult:
     """Theorem 2 design; see :func:`patterngen.design` for the parameters."""
     check_types(plant, pattern)

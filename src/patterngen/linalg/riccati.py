@@ -17,15 +17,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import warnings
+
 import numpy as np
 import scipy.linalg as sla
 
 from .._arrays import frozen
-from ..errors import RiccatiError
+from ..errors import RiccatiError, RiccatiFallbackWarning
+from . import care_backends
 
-__all__ = ["CareSolution", "care", "care_residual", "refine"]
+__all__ = ["BACKENDS", "CareSolution", "care", "care_residual", "choose_backend", "refine"]
 
-BACKENDS = ("scipy",)
+BACKENDS = ("scipy", "slicot", "sign")
+#: ``auto`` uses scipy below the first size, SLICOT (when installed) below the second, and
+#: the sign function above; measured on this project's benchmark machine (benchmarks/).
+AUTO_THRESHOLDS = (60, 1200)
 
 
 @dataclass(frozen=True)
@@ -80,6 +86,16 @@ def care_residual(
     return float(np.linalg.norm(res) / scale) if scale > 0 else float(np.linalg.norm(res))
 
 
+def choose_backend(n: int) -> str:
+    """The automatic back end for an n-state CARE (see ``AUTO_THRESHOLDS``)."""
+    small, large = AUTO_THRESHOLDS
+    if n < small:
+        return "scipy"
+    if n < large and "slicot" in care_backends.available():
+        return "slicot"
+    return "sign"
+
+
 def care(
     A: np.ndarray,
     B: np.ndarray,
@@ -87,7 +103,7 @@ def care(
     R: np.ndarray | None = None,
     S: np.ndarray | None = None,
     *,
-    backend: str = "scipy",
+    backend: str = "auto",
     rtol: float = 1e-9,
     name: str = "CARE",
 ) -> CareSolution:
@@ -103,9 +119,13 @@ def care(
         Symmetric positive definite input weight; identity when omitted.
     S : (n, m) array_like, optional
         Cross weight; zero when omitted.
-    backend : {"scipy"}
-        The solver. ``"scipy"`` is :func:`scipy.linalg.solve_continuous_are` (Schur method
-        on the balanced Hamiltonian pencil).
+    backend : {"auto", "scipy", "slicot", "sign"}
+        ``"scipy"``: :func:`scipy.linalg.solve_continuous_are`; ``"slicot"``: SLICOT SB02MD
+        (needs ``ctrlsys`` or ``slycot``); ``"sign"``: matrix-sign-function Newton. See
+        :mod:`patterngen.linalg.care_backends`. ``"auto"`` picks by size
+        (:func:`choose_backend`). Whatever the back end, the answer is refined by
+        Newton–Kleinman when its residual is above 1e-13 and then checked; a fast back
+        end that fails falls back to scipy with a :class:`RiccatiFallbackWarning`.
     rtol : float
         Largest accepted relative residual (see :func:`care_residual`).
     name : str
@@ -118,9 +138,9 @@ def care(
     Raises
     ------
     RiccatiError
-        If the solver fails or its answer fails a check (residual above ``rtol``, or
-        ``A + B K`` not Hurwitz, which happens when ``(A, B)`` is not stabilizable or
-        ``(Q, A)`` has an unobservable mode on the imaginary axis).
+        If no back end produces a solution that passes the checks (residual above
+        ``rtol``, or ``A + B K`` not Hurwitz, which happens when ``(A, B)`` is not
+        stabilizable or ``(Q, A)`` has an unobservable mode on the imaginary axis).
 
     Examples
     --------
@@ -131,16 +151,25 @@ def care(
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
     Q = np.asarray(Q, dtype=float)
-    m = B.shape[1]
-    Rm = np.eye(m) if R is None else np.asarray(R, dtype=float)
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown Riccati backend {backend!r}; choose one of {BACKENDS}")
+    chosen = choose_backend(A.shape[0]) if backend == "auto" else backend
+    if chosen not in BACKENDS:
+        raise ValueError(
+            f"unknown Riccati backend {backend!r}; choose one of {('auto', *BACKENDS)}"
+        )
     try:
-        P = sla.solve_continuous_are(A, B, Q, Rm, s=S)
-    except (np.linalg.LinAlgError, ValueError) as e:
-        raise RiccatiError(f"{name}: scipy's solver failed: {e}") from e
-    P = refine(A, B, Q, R, S, P)
-    return _verified(A, B, Q, R, S, P, backend, rtol, name)
+        P = care_backends.solve(chosen, A, B, Q, R, S)
+        return _verified(A, B, Q, R, S, refine(A, B, Q, R, S, P), chosen, rtol, name)
+    except (RiccatiError, np.linalg.LinAlgError, ValueError, ImportError) as e:
+        if chosen == "scipy":
+            if isinstance(e, RiccatiError):
+                raise
+            raise RiccatiError(f"{name}: scipy's solver failed: {e}") from e
+        warnings.warn(
+            f"{name}: the {chosen} Riccati back end failed ({e}); falling back to scipy",
+            RiccatiFallbackWarning,
+            stacklevel=2,
+        )
+        return care(A, B, Q, R, S, backend="scipy", rtol=rtol, name=name)
 
 
 def refine(A, B, Q, R, S, P, *, steps: int = 2, target: float = 1e-13) -> np.ndarray:
