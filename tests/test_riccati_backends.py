@@ -6,11 +6,11 @@ import warnings
 
 import numpy as np
 import pytest
-from carex import cases
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
+from carex import cases
 from patterngen.errors import RiccatiFallbackWarning
 from patterngen.linalg import care, care_residual
 from patterngen.linalg import care_backends as cb
@@ -28,7 +28,7 @@ CASES = cases()
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
 def test_hard_cases_solve_to_schur_accuracy(backend, case):
-    name, A, B, Q, R, _ = case
+    _, A, B, Q, R, _ = case
     with warnings.catch_warnings():
         warnings.simplefilter("error", RiccatiFallbackWarning)
         sol = care(A, B, Q, R, backend=backend)  # a fallback would be an error here

@@ -71,7 +71,8 @@ def _symplectic_scaling(A, G, Q) -> np.ndarray:
     """Diagonal D (powers of 2) balancing the Hamiltonian by diag(D, D⁻¹), as scipy does.
 
     Balance |H| (LAPACK gebal, no permutation), then impose the symplectic structure
-    D = sqrt(t_i / t_{n+i}) of the balancing T = diag(t) (Benner 1997), rounded to powers of 2 so scaling is exact.
+    D = sqrt(t_i / t_{n+i}) of the balancing T = diag(t) (Benner 1997), rounded to powers
+    of 2 so that the scaling is exact.
     """
     n = A.shape[0]
     H = np.abs(np.block([[A, G], [Q, A.T]]))

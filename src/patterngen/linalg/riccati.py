@@ -15,9 +15,8 @@ paper (python-control's ``lqr`` returns ``−K``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla

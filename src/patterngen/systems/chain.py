@@ -68,10 +68,10 @@ def oscillator_chain(
     na = act.size
     E = np.zeros((N, na))
     E[act, np.arange(na)] = 1.0
-    Z, I = np.zeros((N, N)), np.eye(N)
-    A = np.block([[Z, I], [-(k / m) * L, -(c / m) * L]])  # x = (positions, velocities)
+    Zn, In = np.zeros((N, N)), np.eye(N)
+    A = np.block([[Zn, In], [-(k / m) * L, -(c / m) * L]])  # x = (positions, velocities)
     B2 = np.vstack([np.zeros((N, na)), E / m])
-    B1 = np.hstack([np.vstack([np.zeros((N, N)), h_d * I / m]), np.zeros((2 * N, na))])
+    B1 = np.hstack([np.vstack([np.zeros((N, N)), h_d * In / m]), np.zeros((2 * N, na))])
     C2 = np.hstack([E.T, np.zeros((na, N))])
     D2 = np.hstack([np.zeros((na, N)), np.eye(na)])
     C1 = np.vstack([h_x * np.eye(2 * N), np.zeros((na, 2 * N))])
