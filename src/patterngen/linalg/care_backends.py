@@ -29,6 +29,7 @@ import importlib
 import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
+from threadpoolctl import threadpool_limits
 
 __all__ = ["SignDidNotConverge", "available", "slicot_binding", "solve"]
 
@@ -53,7 +54,20 @@ def available() -> tuple[str, ...]:
 
 
 def solve(backend: str, A, B, Q, R=None, S=None) -> np.ndarray:
-    """Run one back end on (CARE); return the candidate ``X`` (not yet checked)."""
+    """Run one back end on (CARE); return the candidate ``X`` (not yet checked).
+
+    Threading policy: the Schur back ends (``scipy``, ``slicot``) run with BLAS limited to
+    one thread — on this project's 2-core benchmark machine OpenBLAS threading made them
+    2–4× slower (benchmarks/RESULTS.md) — while ``sign``, built on matrix products and
+    inversions that do scale with threads, runs with the caller's setting.
+    """
+    if backend in ("scipy", "slicot"):
+        with threadpool_limits(limits=1):
+            return _solve(backend, A, B, Q, R, S)
+    return _solve(backend, A, B, Q, R, S)
+
+
+def _solve(backend, A, B, Q, R, S):
     if backend == "scipy":
         Rm = np.eye(B.shape[1]) if R is None else R
         return sla.solve_continuous_are(A, B, Q, Rm, s=S)

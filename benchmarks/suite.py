@@ -1,0 +1,243 @@
+"""The benchmarks. Each returns (rows, markdown table); ratios are measured in one run."""
+
+from __future__ import annotations
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+import patterngen as pg
+from patterngen.linalg import care
+from patterngen.linalg import care_backends as cb
+from patterngen.linalg.riccati import choose_backend
+from patterngen.systems.chain import oscillator_chain
+
+from .harness import fit_exponent, paired, peak_bytes, timed
+from .naive import naive_design
+
+REPS = {50: 7, 100: 7, 200: 5, 400: 3, 800: 2, 1600: 1}
+
+
+def chain(n: int):
+    """The scalable test system at state dimension n (r = 4, n_u = n_y = n/10)."""
+    return oscillator_chain(n // 2, stride=5)
+
+
+def _two_cares(plant, backend):
+    A, B1, B2, C1, C2 = plant.A, plant.B1, plant.B2, plant.C1, plant.C2
+    care(A, B2, C1.T @ C1, backend=backend)
+    care(A.T, C2.T, B1 @ B1.T, backend=backend)
+
+
+def _two_raw(plant, backend):
+    A, B1, B2, C1, C2 = plant.A, plant.B1, plant.B2, plant.C1, plant.C2
+    cb.solve(backend, A, B2, C1.T @ C1)
+    cb.solve(backend, A.T, C2.T, B1 @ B1.T)
+
+
+def design_vs_riccati(ns):
+    """design(...) against the two Riccati solves it performs, same back end."""
+    rows = []
+    for n in ns:
+        plant, pattern = chain(n)
+        backend = choose_backend(n)
+        pg.design(plant, pattern)  # warm-up (imports, caches)
+        with threadpool_limits(1):
+            pair = paired(
+                lambda: pg.design(plant, pattern, riccati_backend=backend),
+                lambda: _two_cares(plant, backend),
+                REPS.get(n, 1),
+            )
+            raw = timed(lambda: _two_raw(plant, backend))
+            peak = peak_bytes(lambda: pg.design(plant, pattern, riccati_backend=backend))
+        rows.append(
+            dict(
+                n=n,
+                backend=backend,
+                t_design=np.median(pair.a),
+                t_cares=np.median(pair.b),
+                t_raw=raw,
+                ratio=pair.ratio,
+                spread=pair.spread,
+                cell=pair.cell(),
+                raw_ratio=np.median(pair.a) / raw,
+                peak=peak,
+                peak_per_n2=peak / n**2,
+            )
+        )
+    lines = [
+        "| n | back end | design [s] | 2 × care() [s] | design / 2 care() (median [min, max]) "
+        "| 2 × raw solve [s] | design / raw | peak memory | bytes / n² |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['n']} | {r['backend']} | {r['t_design']:.3f} | {r['t_cares']:.3f} | "
+            f"{r['cell']} | {r['t_raw']:.3f} | {r['raw_ratio']:.3f} | "
+            f"{r['peak'] / 2**20:.1f} MiB | {r['peak_per_n2']:.0f} |"
+        )
+    return rows, "\n".join(lines)
+
+
+def fast_vs_scipy(ns):
+    """The same design with the automatic (fast) back end and with scipy's CARE."""
+    rows = []
+    for n in ns:
+        plant, pattern = chain(n)
+        fast = choose_backend(n)
+        with threadpool_limits(1):
+            pair = paired(
+                lambda: pg.design(plant, pattern, riccati_backend=fast),
+                lambda: pg.design(plant, pattern, riccati_backend="scipy"),
+                max(1, REPS.get(n, 1) - 1),
+            )
+        a = pg.design(plant, pattern, riccati_backend=fast)
+        b = pg.design(plant, pattern, riccati_backend="scipy")
+        rows.append(
+            dict(
+                n=n,
+                backend=fast,
+                t_fast=np.median(pair.a),
+                t_scipy=np.median(pair.b),
+                speedup=1 / pair.ratio,
+                cell=pair.cell(),
+                cost_rel=abs(a.cost - b.cost) / b.cost,
+            )
+        )
+    lines = [
+        "| n | fast back end | design, fast [s] | design, scipy [s] | speed-up | "
+        "fast / scipy (median [min, max]) | cost agreement |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['n']} | {r['backend']} | {r['t_fast']:.3f} | {r['t_scipy']:.3f} | "
+            f"{r['speedup']:.1f}× | {r['cell']} | {r['cost_rel']:.1e} |"
+        )
+    return rows, "\n".join(lines)
+
+
+def versus_h2syn(ns):
+    """(X, U) = (0, 0) design (the standard H2 controller) against python-control's h2syn."""
+    try:
+        import control
+        import slycot  # noqa: F401
+    except ImportError:
+        return [], "_skipped: slycot is not installed (python-control's h2syn needs it)_"
+    rows = []
+    for n in ns:
+        plant, _ = chain(n)
+        pattern = pg.TargetPattern([[0.0]])
+        X, U = np.zeros((plant.n, 1)), np.zeros((plant.n_u, 1))
+        P = plant.to_statespace()
+        with threadpool_limits(1):
+            pair = paired(
+                lambda: pg.design(plant, pattern, X=X, U=U),
+                lambda: control.h2syn(P, plant.n_y, plant.n_u),
+                REPS.get(n, 1),
+            )
+        ours = pg.design(plant, pattern, X=X, U=U).cost
+        K = control.h2syn(P, plant.n_y, plant.n_u)
+        cl = P.lft(K)
+        stable = bool(np.all(np.linalg.eigvals(cl.A).real < 0))
+        theirs = float(control.norm(cl, 2) ** 2) if stable else float("inf")
+        rows.append(
+            dict(
+                n=n,
+                t_ours=np.median(pair.a),
+                t_h2syn=np.median(pair.b),
+                cell=pair.cell(),
+                stable=stable,
+                cost_rel=abs(ours - theirs) / ours if stable else float("inf"),
+            )
+        )
+    lines = [
+        "| n | patterngen [s] | h2syn [s] | ours / h2syn (median [min, max]) | "
+        "h2syn closed loop stable | cost agreement |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['n']} | {r['t_ours']:.3f} | {r['t_h2syn']:.3f} | {r['cell']} | "
+            f"{r['stable']} | {r['cost_rel']:.1e} |"
+        )
+    return rows, "\n".join(lines)
+
+
+def versus_naive(ns):
+    """The library's design against the naive Kronecker/KKT route (benchmarks/naive.py)."""
+    rows = []
+    for n in ns:
+        plant, pattern = chain(n)
+        res = pg.design(plant, pattern)
+        with threadpool_limits(1):
+            pair = paired(
+                lambda: pg.design(plant, pattern, riccati_backend="scipy"),
+                lambda: naive_design(plant, pattern, res.X, res.U),
+                max(1, REPS.get(n, 1) - 1),
+            )
+        cost, _, _, kkt = naive_design(plant, pattern, res.X, res.U)
+        rows.append(
+            dict(
+                n=n,
+                t_ours=np.median(pair.a),
+                t_naive=np.median(pair.b),
+                cell=pair.cell(),
+                kkt_mib=kkt / 2**20,
+                cost_rel=abs(cost - res.cost) / res.cost,
+            )
+        )
+    lines = [
+        "| n | patterngen (scipy CARE) [s] | naive [s] | ours / naive (median [min, max]) | "
+        "naive KKT matrix | cost agreement |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['n']} | {r['t_ours']:.3f} | {r['t_naive']:.3f} | {r['cell']} | "
+            f"{r['kkt_mib']:.0f} MiB | {r['cost_rel']:.1e} |"
+        )
+    return rows, "\n".join(lines)
+
+
+def threading(n: int = 400, reps: int = 3):
+    """Each back end with BLAS limited to 1 thread against 2 threads (the raw solver)."""
+    plant, _ = chain(n)
+    A, B2, C1 = plant.A, plant.B2, plant.C1
+    rows = []
+    for backend in cb.available():
+
+        def run(k, backend=backend):
+            with threadpool_limits(k):
+                cb._solve(backend, A, B2, C1.T @ C1, None, None)
+
+        pair = paired(lambda run=run: run(1), lambda run=run: run(2), reps)
+        rows.append(
+            dict(backend=backend, t1=np.median(pair.a), t2=np.median(pair.b), cell=pair.cell())
+        )
+    lines = [
+        f"n = {n}, one CARE, raw back end",
+        "",
+        "| back end | 1 thread [s] | 2 threads [s] | 1 / 2 threads (median [min, max]) |",
+        "|---|---|---|---|",
+    ]
+    lines += [f"| {r['backend']} | {r['t1']:.3f} | {r['t2']:.3f} | {r['cell']} |" for r in rows]
+    return rows, "\n".join(lines)
+
+
+def exponents(design_rows, scipy_rows):
+    """Fitted log–log exponents over n ≥ 200."""
+    out = {}
+    big = [r for r in design_rows if r["n"] >= 200]
+    if len(big) >= 2:
+        out["design (auto back end)"] = fit_exponent(
+            [r["n"] for r in big], [r["t_design"] for r in big]
+        )
+        out["2 × care() (auto back end)"] = fit_exponent(
+            [r["n"] for r in big], [r["t_cares"] for r in big]
+        )
+    big = [r for r in scipy_rows if r["n"] >= 200]
+    if len(big) >= 2:
+        out["design (scipy back end)"] = fit_exponent(
+            [r["n"] for r in big], [r["t_scipy"] for r in big]
+        )
+    return out
