@@ -62,6 +62,8 @@ def solve(backend: str, A, B, Q, R=None, S=None) -> np.ndarray:
     inversions that do scale with threads, runs with the caller's setting.
     """
     if backend in ("scipy", "slicot"):
+        if backend == "slicot":
+            slicot_binding()  # load its own OpenBLAS first, so that the limit below covers it
         with threadpool_limits(limits=1):
             return _solve(backend, A, B, Q, R, S)
     return _solve(backend, A, B, Q, R, S)

@@ -152,14 +152,11 @@ class UnstableSubspaces:
 
 
 def _quasi_triangular_eigenvalues(T: np.ndarray) -> np.ndarray:
-    n = T.shape[0]
-    eigs = np.empty(n, dtype=complex)
-    i = 0
-    while i < n:
-        if i + 1 < n and T[i + 1, i] != 0.0:
-            eigs[i : i + 2] = np.linalg.eigvals(T[i : i + 2, i : i + 2])
-            i += 2
-        else:
-            eigs[i] = T[i, i]
-            i += 1
-    return eigs
+    """Eigenvalues of a real Schur form: its 1×1 blocks and the pairs of its 2×2 blocks."""
+    d = np.diag(T).astype(complex)
+    sub = np.diag(T, -1)
+    for i in np.flatnonzero(sub != 0.0):  # block [[a, b], [c, d]] at (i, i)
+        a, b, c, e = T[i, i], T[i, i + 1], T[i + 1, i], T[i + 1, i + 1]
+        mean, root = (a + e) / 2, np.sqrt(complex(((a - e) / 2) ** 2 + b * c))
+        d[i], d[i + 1] = mean + root, mean - root
+    return d
