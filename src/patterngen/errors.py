@@ -19,6 +19,7 @@ __all__ = [
     "AssumptionError",
     "DetectabilityError",
     "DimensionError",
+    "GeneratorError",
     "MissingDependencyError",
     "NonFiniteError",
     "OrthogonalityError",
@@ -27,6 +28,7 @@ __all__ = [
     "RegulatorEquationError",
     "RegulatorInfeasibleError",
     "RiccatiError",
+    "SimulationError",
     "SolverError",
     "StabilizabilityError",
     "VerificationError",
@@ -103,6 +105,14 @@ class RegulatorInfeasibleError(PatterngenError, ValueError):
 
 class AdmissibilityError(PatterngenError, ValueError):
     """A controller is not admissible (Definition 1) where admissibility is required."""
+
+
+class SimulationError(PatterngenError, ValueError):
+    """A simulation cannot be set up (time grid, impulse times) or its integration failed."""
+
+
+class GeneratorError(PatterngenError, ValueError):
+    """A nonlinear pattern generator (54) is malformed or does not fit its controller."""
 
 
 class RiccatiError(PatterngenError, LinAlgError):
