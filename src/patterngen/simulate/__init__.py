@@ -1,0 +1,14 @@
+"""Closed-loop simulation: exact (linear) and ``solve_ivp`` (nonlinear), under impulses.
+
+* :func:`simulate_linear` — any :class:`~patterngen.GeneralizedPlant` with any LTI
+  controller, exact matrix-exponential discretization, and the steady state (11) that
+  Theorem 2 predicts after each impulse.
+* :func:`simulate_nonlinear` — a :class:`~patterngen.nonlinear_plant.NonlinearPlant`
+  with an LTI controller or one with a nonlinear pattern generator (54).
+"""
+
+from .linear import simulate_linear
+from .nonlinear import simulate_nonlinear
+from .result import Simulation, SteadyState
+
+__all__ = ["Simulation", "SteadyState", "simulate_linear", "simulate_nonlinear"]
