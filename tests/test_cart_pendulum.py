@@ -56,3 +56,19 @@ def test_published_a_o_of_fig_6():
     res = pg.design(cp.linear_plant(p), cp.pattern(p), *cp.regulator_solution("vi", p))
     rho = res.rho_o(cp.impulse(0.6, p))
     assert np.hypot(rho[0], rho[1]) == pytest.approx(0.132, abs=5e-4)
+
+
+@pytest.mark.parametrize("c", [*cp.TABLE_I.values(), (1.0, 2.0, 3.0), (0.5, -1.0, 0.7)])
+def test_motion_parameters_52_describe_X_exp_Lambda_t_rho(c):
+    """θ = a_θ cos(ωt − φ) and x_c = −ℓ_o θ + v_c t + o_c against x = X e^{Λt} ρ_o."""
+    import scipy.linalg as sla
+
+    p = cp.CartPendulum()
+    X, _ = cp.regulator_solution(c, p)
+    rho = np.array([0.3, -0.2, 1.7, -0.6])
+    m = cp.motion_parameters(c, rho)
+    for t in np.linspace(0.0, 7.0, 15):
+        x = X @ sla.expm(cp.pattern(p).Lam * t) @ rho
+        theta = m.a_theta * np.cos(p.omega * t - m.phi)
+        assert x[0] == pytest.approx(theta, abs=1e-12)
+        assert x[2] == pytest.approx(-p.ell_o * theta + m.v_c * t + m.o_c, abs=1e-11)

@@ -19,8 +19,10 @@ from ..plant import GeneralizedPlant
 __all__ = [
     "TABLE_I",
     "CartPendulum",
+    "MotionParameters",
     "impulse",
     "linear_plant",
+    "motion_parameters",
     "pattern",
     "regulator_solution",
 ]
@@ -141,3 +143,45 @@ def regulator_solution(
 def impulse(d: float, p: CartPendulum = CartPendulum()) -> np.ndarray:
     """``w_o`` for a physical impulse ``d δ(t)`` on the point mass: ``col(d/ħ_d, 0)``."""
     return np.array([d / p.h_d, 0.0])
+
+
+@dataclass(frozen=True)
+class MotionParameters:
+    """The steady motion (52): ``θ = a_θ cos(ωt − φ)``, ``x_c = −ℓ_o θ + v_c t + o_c``.
+
+    Attributes
+    ----------
+    a_theta : float
+        θ amplitude a_θ = α c_o [rad].
+    phi : float
+        Phase φ [rad].
+    v_c : float
+        Average cart velocity v_c = c₁ γ [m/s].
+    o_c : float
+        Cart offset o_c = c₁ β + c₂ γ [m] (at the time origin of ρ_o).
+    """
+
+    a_theta: float
+    phi: float
+    v_c: float
+    o_c: float
+
+
+def motion_parameters(c: tuple[float, float, float] | str, rho_o) -> MotionParameters:
+    """(52) from ρ_o = col(α cos φ, α sin φ, β, γ) for the family (c_o, c_1, c_2).
+
+    Examples
+    --------
+    >>> m = motion_parameters("v", [0.3, 0.4, 2.0, 1.5])
+    >>> round(m.a_theta, 12), m.v_c, m.o_c
+    (0.5, 0.0, 1.5)
+    """
+    co, c1, c2 = TABLE_I[c] if isinstance(c, str) else c
+    r1, r2, beta, gamma = (float(v) for v in np.ravel(rho_o))
+    alpha, phi = float(np.hypot(r1, r2)), float(np.arctan2(r2, r1))
+    return MotionParameters(
+        a_theta=alpha * co,  # a_θ := α c_o (52)
+        phi=phi,
+        v_c=c1 * gamma,  # v_c := c₁ γ (52)
+        o_c=c1 * beta + c2 * gamma,  # o_c := c₁ β + c₂ γ (52)
+    )

@@ -1,0 +1,1 @@
+"""Data for the paper's figures (no plotting here; see :mod:`patterngen.plotting`)."""
