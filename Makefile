@@ -18,7 +18,7 @@ test: setup
 	$(BIN)/python -m pytest -q
 
 demo: setup
-	$(BIN)/patterngen demo
+	$(BIN)/patterngen demo cart-pendulum --out demo-out
 
 lint: setup
 	$(BIN)/ruff check src tests benchmarks

@@ -231,3 +231,39 @@ def test_cart_pendulum_equivalent_families_simulate_identically():
     other = pg.design(plant, pattern, *cp.regulator_solution("v", p))
     sim_v = simulate_linear(plant, other.controller, t, impulses=imp)
     assert np.abs(sim_v.x - sim0.x).max() > 1e-2 * np.abs(sim0.x).max()
+
+
+def test_eigenvectors_48_give_theorem_2_rho_where_X_is_rank_deficient():
+    """Table I (ii): X has rank 1, so only (48)'s own eigenvectors fix ρ_o = W w_o."""
+    from patterngen.simulate import eigenvectors_48
+
+    p = cp.CartPendulum()
+    plant, pattern = cp.linear_plant(p), cp.pattern(p)
+    res = pg.design(plant, pattern, *cp.regulator_solution("ii", p))
+    t = np.linspace(0.0, 5.0, 101)
+    w_o = cp.impulse(1.0, p)
+    a = simulate_linear(
+        plant,
+        res.controller,
+        t,
+        impulses=[(0.0, w_o)],
+        pattern=pattern,
+        eigenvectors=eigenvectors_48(res.X, res.Y),
+    )
+    b = simulate_linear(plant, res.controller, t, impulses=[(0.0, w_o)], pattern=pattern, X=res.X)
+    assert np.allclose(a.target.rho_o, res.W @ w_o, atol=1e-12)
+    assert np.allclose(a.target.x, b.target.x, atol=1e-9)  # the motion is the same
+    with pytest.raises(AdmissibilityError, match="eigenvectors"):  # wrong Y for this loop
+        simulate_linear(
+            plant,
+            res.controller,
+            t,
+            pattern=pattern,
+            eigenvectors=eigenvectors_48(res.X, 0 * res.Y),
+        )
+    with pytest.raises(DimensionError, match="X_cl"):
+        simulate_linear(
+            plant, res.controller, t, pattern=pattern, eigenvectors=(np.eye(3), res.Y_cl)
+        )
+    with pytest.raises(DimensionError, match="pattern"):
+        simulate_linear(plant, res.controller, t, eigenvectors=eigenvectors_48(res.X, res.Y))

@@ -3,7 +3,7 @@
     patterngen design SPEC [--method riccati] [--verify structure|full] [--json]
     patterngen cost SPEC --controller CTRL.json [--json]
     patterngen check SPEC
-    patterngen demo [double-integrator]
+    patterngen demo [cart-pendulum | double-integrator] [--out DIR]
 
 Every error is one line ``error: ...`` on stderr and exit status 2, never a traceback
 (set ``PATTERNGEN_DEBUG=1`` to see one).
@@ -156,6 +156,105 @@ def _cmd_check(args) -> int:
 
 
 def _cmd_demo(args) -> int:
+    if args.name == "cart-pendulum":
+        return _demo_cart_pendulum(Path(args.out))
+    return _demo_double_integrator()
+
+
+#: The PNG resolution of the demo figures [dots per inch].
+DEMO_DPI = 110
+#: GIF playback rate: the animation has 5 frames per simulated second, played at 2x.
+GIF_FPS = 10
+
+
+def _demo_cart_pendulum(out: Path) -> int:
+    """Section V of the paper: Figs. 3–7, an animated GIF and summary.json in ``out``."""
+    import tempfile
+    import time
+
+    start = time.perf_counter()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-"):
+            pass
+    except OSError as e:
+        raise OSError(f"--out {out}: cannot create or write this directory ({e})") from e
+
+    steps = 6
+
+    def step(k: int, message: str) -> None:
+        print(
+            f"[{k}/{steps} {time.perf_counter() - start:5.1f} s] {message}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    step(1, "Fig. 3: designing and simulating the six patterns of Table I")
+    from .reproduce import cart_pendulum as rc
+
+    f3 = rc.fig3()
+    step(2, "Figs. 4/5: replanning, optimal (Y, V) vs the (Y, V) = (0, 0) regulator, ħ_x = 100, 3")
+    rp = rc.replanning()
+    step(3, "Figs. 6/7: nonlinear plant (50), linear (48) vs the Hopf generator (54)")
+    na = rc.nonlinear_augmentation()
+    step(4, "drawing and writing fig3.png … fig7.png")
+    from . import plotting
+    from .animation import fig6_7_animation
+
+    written = []
+    for name, make, data in (
+        ("fig3", plotting.fig3, f3),
+        ("fig4", plotting.fig4, rp),
+        ("fig5", plotting.fig5, rp),
+        ("fig6", plotting.fig6, na),
+        ("fig7", plotting.fig7, na),
+    ):
+        path = out / f"{name}.png"
+        make(data).savefig(path, dpi=DEMO_DPI)
+        written.append(path)
+    frames = fig6_7_animation(na)
+    step(5, f"writing fig6_7.gif ({frames.frame_count} frames)")
+    from matplotlib.animation import PillowWriter
+
+    writer = PillowWriter(fps=GIF_FPS)
+    gif = out / "fig6_7.gif"
+    with writer.saving(frames.fig, str(gif), dpi=frames.fig.dpi):
+        for k in range(frames.frame_count):
+            frames.update(k)
+            writer.grab_frame()
+    written.append(gif)
+    step(6, "writing summary.json")
+    summary = rc.summary(f3, rp, na)
+    summary["elapsed_seconds"] = round(time.perf_counter() - start, 2)
+    path = out / "summary.json"
+    path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    written.append(path)
+    _print_demo_summary(summary, written)
+    return 0
+
+
+def _print_demo_summary(s: dict, written: list[Path]) -> None:
+    costs = ", ".join(f"({k}) {v / 1e6:.2f}" for k, v in s["costs"].items())
+    rep, nl = s["replanning"], s["nonlinear"]
+    fall = f"falls at t = {nl['linear_fall_time']:.2f} s" if nl["linear_fell"] else "does not fall"
+    print("Cart–pendulum of Section V (Ludeke & Iwasaki, IEEE TAC):")
+    print(f"  Fig. 3 optimal costs [10^6]: {costs}")
+    print(
+        f"  Figs. 4/5 offset o_c after the 1st / 2nd impulse: optimal "
+        f"{rep['optimal']['first']:.3f} / {rep['optimal']['second']:.3f} m, regulator "
+        f"{rep['regulator']['first']:.3f} / {rep['regulator']['second']:.3f} m"
+    )
+    print(
+        f"  Figs. 6/7 a_o = {s['a_o']:.4f}; linear controller {fall}; Hopf generator θ "
+        f"amplitude over the last {nl['hopf_amplitude_window']:g} s = "
+        f"{nl['hopf_theta_amplitude']:.4f} rad"
+    )
+    print(f"  wrote {len(written)} files in {s['elapsed_seconds']:.1f} s:")
+    for p in written:
+        print(f"    {p}")
+
+
+def _demo_double_integrator() -> int:
     from .examples import double_integrator
 
     plant, pattern, X, U = double_integrator()
@@ -195,7 +294,20 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("spec")
     k.set_defaults(func=_cmd_check)
     m = sub.add_parser("demo", help="run a built-in example")
-    m.add_argument("name", nargs="?", default="double-integrator", choices=("double-integrator",))
+    m.add_argument(
+        "name",
+        nargs="?",
+        default="cart-pendulum",
+        choices=("cart-pendulum", "double-integrator"),
+        help="cart-pendulum (default): reproduce Figs. 3-7 of Section V into --out; "
+        "double-integrator: print a design summary",
+    )
+    m.add_argument(
+        "--out",
+        default="demo-out",
+        metavar="DIR",
+        help="output directory of the cart-pendulum demo (default: demo-out)",
+    )
     m.set_defaults(func=_cmd_demo)
     return parser
 

@@ -26,7 +26,13 @@ from .._arrays import frozen
 from ..design import DesignResult, design
 from ..design.controller import controller_48
 from ..generators import HopfBlock, PatternGenerator, RateBlock, augment
-from ..simulate import Simulation, SteadyState, simulate_linear, simulate_nonlinear
+from ..simulate import (
+    Simulation,
+    SteadyState,
+    eigenvectors_48,
+    simulate_linear,
+    simulate_nonlinear,
+)
 from ..systems import cart_pendulum as cp
 from ..systems import cart_pendulum_nonlinear as cpn
 
@@ -157,13 +163,8 @@ def _impulses(pairs, p):
 def fig3(p: cp.CartPendulum = PAPER, *, dt: float = 0.02, d: float = 1.0) -> Fig3:
     """Fig. 3: each Table I pattern, optimal (48), linear plant (51), ``d(t) = d·δ(t)``.
 
-    The run lasts 11 s when c₁ = 0 and 8 s otherwise, as in the paper.
-
-    Examples
-    --------
-    >>> data = fig3(dt=0.1)  # doctest: +SKIP
-    >>> data.runs["i"].cost > data.runs["ii"].cost > data.runs["iii"].cost  # doctest: +SKIP
-    True
+    The run lasts 11 s when c₁ = 0 and 8 s otherwise, as in the paper. (Six designs; the
+    test suite checks the paper's statements on the result.)
     """
     plant, pattern = cp.linear_plant(p), cp.pattern(p)
     runs, offsets = {}, {}
@@ -172,7 +173,12 @@ def fig3(p: cp.CartPendulum = PAPER, *, dt: float = 0.02, d: float = 1.0) -> Fig
         res = design(plant, pattern, *cp.regulator_solution(c, p))
         t = _grid(11.0 if c[1] == 0 else 8.0, dt)
         sim = simulate_linear(
-            plant, res.controller, t, impulses=_impulses([(0.0, d)], p), pattern=pattern, X=res.X
+            plant,
+            res.controller,
+            t,
+            impulses=_impulses([(0.0, d)], p),
+            pattern=pattern,
+            eigenvectors=eigenvectors_48(res.X, res.Y),  # Theorem 2's ρ_o
         )
         runs[name] = Run(
             f"({name})", f"(c_o, c_1, c_2) = {tuple(int(v) for v in c)}", p, c, res, res.cost, sim
@@ -186,6 +192,16 @@ def measured_offset(sim: Simulation, p: cp.CartPendulum, t_end: float) -> float:
     """Mean of ``x_c + ℓ_o θ`` over the last full period 2π/ω before ``t_end`` (exclusive).
 
     In the steady motion (52) with c₁ = 0, ``x_c + ℓ_o θ = o_c`` at every instant.
+
+    Examples
+    --------
+    >>> p = cp.CartPendulum()
+    >>> t = np.linspace(0.0, 10.0, 501)
+    >>> th = 0.1 * np.cos(p.omega * t)
+    >>> x = np.column_stack([th, 0 * t, 1.5 - p.ell_o * th, 0 * t])
+    >>> sim = Simulation(t, x, np.zeros((t.size, 0)), 0 * t[:, None], 0 * t[:, None], (), (), "")
+    >>> round(measured_offset(sim, p, 10.0), 9)
+    1.5
     """
     period = 2 * np.pi / p.omega
     sel = (sim.t >= t_end - period) & (sim.t < t_end - 1e-9)
@@ -215,7 +231,7 @@ def replanning(
             t,
             impulses=_impulses(impulses, params),
             pattern=pattern,
-            X=res.X,
+            eigenvectors=eigenvectors_48(res.X, res.Y),
         )
         return Run(label, title, params, c, res, res.cost, sim)
 
@@ -234,7 +250,7 @@ def replanning(
         impulses=_impulses(impulses, hard),
         controller_state0=np.concatenate([np.zeros(plant.n), xi0]),
         pattern=pattern,
-        X=res.X,
+        eigenvectors=eigenvectors_48(res.X, np.zeros_like(res.Y)),  # Ṽ = 0 ⇒ Y = 0: ρ = ξ
     )
     reg = Run("(ii)", f"regulator (Y, V) = (0, 0), ħ_x = {h_x:g}", hard, c, res, None, reg_sim)
     soft = optimal(p.with_weights(h_x=h_x_soft), "(iii)", f"optimal (Y, V), ħ_x = {h_x_soft:g}")
@@ -248,7 +264,16 @@ def replanning(
 
 
 def theta_amplitude(sim: Simulation, window: float) -> float:
-    """Half the peak-to-peak θ over the last ``window`` seconds of ``sim``."""
+    """Half the peak-to-peak θ over the last ``window`` seconds of ``sim``.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 10.0, 1001)
+    >>> sim = Simulation(t, np.column_stack([0.2 * np.sin(2 * t), 0 * t, 0 * t, 0 * t]),
+    ...                  np.zeros((t.size, 0)), 0 * t[:, None], 0 * t[:, None], (), (), "")
+    >>> round(theta_amplitude(sim, 3.0), 4)
+    0.2
+    """
     th = sim.x[sim.t >= sim.t[-1] - window, 0]
     return float((th.max() - th.min()) / 2)
 

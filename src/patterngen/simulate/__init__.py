@@ -7,8 +7,14 @@
   with an LTI controller or one with a nonlinear pattern generator (54).
 """
 
-from .linear import simulate_linear
+from .linear import eigenvectors_48, simulate_linear
 from .nonlinear import simulate_nonlinear
 from .result import Simulation, SteadyState
 
-__all__ = ["Simulation", "SteadyState", "simulate_linear", "simulate_nonlinear"]
+__all__ = [
+    "Simulation",
+    "SteadyState",
+    "eigenvectors_48",
+    "simulate_linear",
+    "simulate_nonlinear",
+]

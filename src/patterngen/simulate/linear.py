@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .._arrays import frozen
+from .._arrays import as_matrix, frozen
 from ..analysis import check_admissible, closed_loop
 from ..errors import AdmissibilityError, DimensionError
 from ..pattern import TargetPattern
@@ -21,7 +21,30 @@ from ..plant import GeneralizedPlant
 from ._inputs import GRID_RTOL, impulse_list, initial_state, time_grid
 from .result import Simulation, SteadyState
 
-__all__ = ["simulate_linear"]
+__all__ = ["eigenvectors_48", "simulate_linear"]
+
+#: Relative residual above which user-given closed-loop eigenvectors are rejected.
+EIGEN_RTOL = 1e-8
+
+
+def eigenvectors_48(X, Y) -> tuple[np.ndarray, np.ndarray]:
+    """``(X_cl, Y_cl)`` of the closed loop with the controller (48), states ``col(x, x̂, ξ)``.
+
+    ``X_cl = col(X, X, I)`` and ``Y_cl = [Y, −Y, I]`` (Section IV: right eigenvector
+    col(X, I, 0) and left eigenvector row(0, I, Y) in the coordinates (x̂, ξ, e)), for any
+    (48) whose generator gain Ṽ and Y satisfy ``Y(A + 𝓕C2) − ΛY = ṼC2``; in particular
+    ``Y = 0`` for the classical regulator Ṽ = 0 of Section V-C. Then
+    ``ρ_o = Y_cl x_cl(t_k⁺)`` is Theorem 2's ``(YB1 + VD2)w_o + Y(x − x̂) + ξ`` at ``t_k⁻``.
+
+    Examples
+    --------
+    >>> Xcl, Ycl = eigenvectors_48(np.ones((2, 1)), np.zeros((1, 2)))
+    >>> Xcl.ravel().tolist(), Ycl.ravel().tolist()
+    ([1.0, 1.0, 1.0, 1.0, 1.0], [0.0, 0.0, -0.0, -0.0, 1.0])
+    """
+    X, Y = np.asarray(X, dtype=float), np.asarray(Y, dtype=float)
+    r = X.shape[1]
+    return np.vstack([X, X, np.eye(r)]), np.hstack([Y, -Y, np.eye(r)])
 
 
 def simulate_linear(
@@ -34,6 +57,7 @@ def simulate_linear(
     controller_state0=None,
     pattern: TargetPattern | None = None,
     X=None,
+    eigenvectors=None,
 ) -> Simulation:
     """Simulate ``plant`` (1) with an LTI ``controller`` (y to u) under impulses, exactly.
 
@@ -56,7 +80,13 @@ def simulate_linear(
         If given, the predicted steady state (11) of every segment is returned in
         ``targets``, from the closed loop's own Λ-eigenstructure (:func:`check_admissible`).
     X : (n, r) array_like, optional
-        The state pattern; fixes the normalization of ρ_o (use the design's X).
+        The state pattern; fixes the normalization of ρ_o (use the design's X). When X
+        does not have full column rank (e.g. Table I (ii)), part of ρ_o is invisible in x
+        and its normalization is not unique; pass ``eigenvectors`` to fix it.
+    eigenvectors : (X_cl, Y_cl), optional
+        The closed loop's Λ-eigenvectors (``A_cl X_cl = X_cl Λ``, ``Y_cl A_cl = Λ Y_cl``,
+        ``Y_cl X_cl = I``), e.g. :func:`eigenvectors_48`; checked, then used instead of
+        :func:`check_admissible` so that ``rho_o`` is in their coordinates.
 
     Returns
     -------
@@ -70,7 +100,8 @@ def simulate_linear(
     SimulationError
         If ``t`` is not a uniform increasing grid or an impulse lies outside it.
     AdmissibilityError
-        If ``pattern`` is given and the controller is not admissible (no target exists).
+        If ``pattern`` is given and the controller is not admissible (no target exists),
+        or ``eigenvectors`` are not Λ-eigenvectors of this closed loop.
 
     Examples
     --------
@@ -123,7 +154,12 @@ def simulate_linear(
         if tau < t[i]:
             z = (Phi if tau == t[i - 1] else sla.expm(A * (t[i] - tau))) @ z
         Z[i] = z
-    targets = () if pattern is None else _targets(plant, pattern, controller, X, t, starts)
+    if pattern is None and eigenvectors is not None:
+        raise DimensionError("eigenvectors need the pattern (for Λ); pass pattern= as well")
+    targets = ()
+    if pattern is not None:
+        Xcl, Ycl = _eigenvectors(plant, pattern, controller, X, eigenvectors, cl.A)
+        targets = _targets(pattern, Xcl[:n], Ycl, t, starts)
     return Simulation(
         t=frozen(t),
         x=frozen(Z[:, :n]),
@@ -137,14 +173,38 @@ def simulate_linear(
     )
 
 
-def _targets(plant, pattern, controller, X, t, starts) -> tuple[SteadyState, ...]:
-    """ρ_o = Y_cl x_cl(t_k⁺) per segment, and x → X_cl e^{Λ(t − t_k)} ρ_o on the grid."""
-    report = check_admissible(plant, pattern, controller, X=X)
-    if not report.admissible:
-        raise AdmissibilityError(
-            f"no steady state to predict: the controller is not admissible ({report.reason})"
-        )
-    Lam, Xp, Ycl = pattern.Lam, report.X_cl[: plant.n], report.Y_cl
+def _eigenvectors(plant, pattern, controller, X, eigenvectors, Acl):
+    if eigenvectors is None:
+        report = check_admissible(plant, pattern, controller, X=X)
+        if not report.admissible:
+            raise AdmissibilityError(
+                f"no steady state to predict: the controller is not admissible ({report.reason})"
+            )
+        return report.X_cl, report.Y_cl
+    N, r, Lam = Acl.shape[0], pattern.r, pattern.Lam
+    try:
+        Xcl, Ycl = eigenvectors
+    except (TypeError, ValueError) as e:
+        raise DimensionError("eigenvectors should be a pair (X_cl, Y_cl)") from e
+    Xcl = as_matrix(Xcl, "X_cl", (N, r), hint="X_cl is (n + n_K) × r")
+    Ycl = as_matrix(Ycl, "Y_cl", (r, N), hint="Y_cl is r × (n + n_K)")
+    scale = max(1.0, float(np.linalg.norm(Acl)) + float(np.linalg.norm(Lam)))
+    checks = {
+        "A_cl X_cl = X_cl Λ": np.linalg.norm(Acl @ Xcl - Xcl @ Lam) / (scale * np.linalg.norm(Xcl)),
+        "Y_cl A_cl = Λ Y_cl": np.linalg.norm(Ycl @ Acl - Lam @ Ycl) / (scale * np.linalg.norm(Ycl)),
+        "Y_cl X_cl = I": np.linalg.norm(Ycl @ Xcl - np.eye(r)) / np.sqrt(r),
+    }
+    for what, res in checks.items():
+        if not res <= EIGEN_RTOL:
+            raise AdmissibilityError(
+                f"eigenvectors: {what} fails for this closed loop (relative residual {res:.1e})"
+            )
+    return Xcl, Ycl
+
+
+def _targets(pattern, Xp, Ycl, t, starts) -> tuple[SteadyState, ...]:
+    """ρ_o = Y_cl x_cl(t_k⁺) per segment, and x → X e^{Λ(t − t_k)} ρ_o on the grid."""
+    Lam = pattern.Lam
     dt = t[1] - t[0]
     E = sla.expm(Lam * dt)
     out = []
