@@ -267,3 +267,21 @@ def test_eigenvectors_48_give_theorem_2_rho_where_X_is_rank_deficient():
         )
     with pytest.raises(DimensionError, match="pattern"):
         simulate_linear(plant, res.controller, t, eigenvectors=eigenvectors_48(res.X, res.Y))
+
+
+def test_predict_steady_state_matches_design_steady_state():
+    """Repeated multiplication by e^{ΛΔt} against DesignResult.steady_state (expm per sample)."""
+    from patterngen.simulate import predict_steady_state
+
+    p = cp.CartPendulum()
+    res = pg.design(cp.linear_plant(p), cp.pattern(p), *cp.regulator_solution("vi", p))
+    rho = res.rho_o(cp.impulse(0.6, p))
+    t = np.linspace(0.0, 30.0, 1501)
+    mine = predict_steady_state(res.pattern.Lam, res.X, rho, t)
+    ref = res.steady_state(t[::50], rho)
+    assert np.allclose(mine.x[::50], ref["x"], rtol=1e-10, atol=1e-12)
+    assert np.allclose(mine.xi[::50], ref["xi"], rtol=1e-10, atol=1e-12)
+    late = predict_steady_state(res.pattern.Lam, res.X, rho, t, t_k=7.01)
+    assert late.t[0] == pytest.approx(7.02) and late.t.size == 1501 - 351
+    # the first sample after t_k = 7.01 is e^{Λ·0.01} ρ_o
+    assert np.allclose(late.xi[0], res.steady_state([0.01], rho)["xi"][0], rtol=1e-12)

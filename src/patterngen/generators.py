@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sla
@@ -187,10 +188,10 @@ class PatternGenerator:
         """Dimension of ξ."""
         return sum(b.size for b in self.blocks)
 
-    @property
+    @cached_property
     def Lam(self) -> np.ndarray:
         """The linear pattern dynamics Λ it replaces: O with every σ set to zero."""
-        return sla.block_diag(*(b.Lam for b in self.blocks))
+        return frozen(sla.block_diag(*(b.Lam for b in self.blocks)))
 
     def O(self, xi) -> np.ndarray:  # noqa: E743 - the paper's symbol
         """The matrix O(ξ) of (54)."""

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._arrays import frozen
 from ..design import DesignResult, design
 from ..design.controller import controller_48
 from ..generators import HopfBlock, PatternGenerator, RateBlock, augment
@@ -30,6 +29,7 @@ from ..simulate import (
     Simulation,
     SteadyState,
     eigenvectors_48,
+    predict_steady_state,
     simulate_linear,
     simulate_nonlinear,
 )
@@ -313,16 +313,7 @@ def nonlinear_augmentation(
         sim = simulate_nonlinear(nl, ctrl, t, impulses=imps, stop=cpn.fall_event)
         runs.append(Run(label, title, params, c, res, res.cost, sim))
     lin, hopf = runs
-    ss = res.steady_state(t, rho)
-    target = SteadyState(
-        t_k=0.0,
-        rho_o=frozen(rho),
-        Lam=frozen(pattern.Lam),
-        X=frozen(res.X),
-        t=frozen(t),
-        xi=frozen(ss["xi"]),
-        x=frozen(ss["x"]),
-    )
+    target = predict_steady_state(pattern.Lam, res.X, rho, t)  # (11) after the 1st impulse
     return NonlinearAugmentation(
         lin,
         hopf,

@@ -7,7 +7,7 @@
   with an LTI controller or one with a nonlinear pattern generator (54).
 """
 
-from .linear import eigenvectors_48, simulate_linear
+from .linear import eigenvectors_48, predict_steady_state, simulate_linear
 from .nonlinear import simulate_nonlinear
 from .result import Simulation, SteadyState
 
@@ -15,6 +15,7 @@ __all__ = [
     "Simulation",
     "SteadyState",
     "eigenvectors_48",
+    "predict_steady_state",
     "simulate_linear",
     "simulate_nonlinear",
 ]

@@ -21,7 +21,7 @@ from ..plant import GeneralizedPlant
 from ._inputs import GRID_RTOL, impulse_list, initial_state, time_grid
 from .result import Simulation, SteadyState
 
-__all__ = ["eigenvectors_48", "simulate_linear"]
+__all__ = ["eigenvectors_48", "predict_steady_state", "simulate_linear"]
 
 #: Relative residual above which user-given closed-loop eigenvectors are rejected.
 EIGEN_RTOL = 1e-8
@@ -202,29 +202,40 @@ def _eigenvectors(plant, pattern, controller, X, eigenvectors, Acl):
     return Xcl, Ycl
 
 
-def _targets(pattern, Xp, Ycl, t, starts) -> tuple[SteadyState, ...]:
-    """ρ_o = Y_cl x_cl(t_k⁺) per segment, and x → X e^{Λ(t − t_k)} ρ_o on the grid."""
-    Lam = pattern.Lam
-    dt = t[1] - t[0]
+def predict_steady_state(Lam, X, rho_o, t, *, t_k: float = 0.0) -> SteadyState:
+    """The target (11) ``ξ_o = e^{Λ(t − t_k)} ρ_o``, ``x = X ξ_o`` on the samples ``t ≥ t_k``.
+
+    ``t`` must be a uniform grid; one matrix exponential, then repeated multiplication.
+
+    Examples
+    --------
+    >>> ss = predict_steady_state([[0.0, 1.0], [0.0, 0.0]], [[1.0, 0.0]], [2.0, 0.5],
+    ...                           np.linspace(0, 4, 5), t_k=1.0)
+    >>> ss.t.tolist(), ss.x[:, 0].tolist()  # 2 + 0.5 (t − 1)
+    ([1.0, 2.0, 3.0, 4.0], [2.0, 2.5, 3.0, 3.5])
+    """
+    Lam = as_matrix(Lam, "Lam")
+    X = as_matrix(X, "X", (None, Lam.shape[0]), hint="X is n × r with r = size of Λ")
+    rho = np.asarray(rho_o, dtype=float).reshape(Lam.shape[0])
+    t, dt = time_grid(t)
     E = sla.expm(Lam * dt)
-    out = []
-    for tk, zk in starts:
-        rho = Ycl @ zk  # ρ_o = Y_cl x_cl(t_k⁺), eq. (7) from the state after the jump
-        ts = t[t >= tk - GRID_RTOL * dt]
-        xi = np.empty((ts.size, pattern.r))
-        if ts.size:
-            xi[0] = sla.expm(Lam * (ts[0] - tk)) @ rho
-            for j in range(1, ts.size):
-                xi[j] = E @ xi[j - 1]  # ξ_o(t) = e^{Λ(t − t_k)} ρ_o (11)
-        out.append(
-            SteadyState(
-                t_k=tk,
-                rho_o=frozen(rho),
-                Lam=frozen(Lam),
-                X=frozen(Xp),
-                t=frozen(ts),
-                xi=frozen(xi),
-                x=frozen(xi @ Xp.T),  # x → X ξ_o (11)
-            )
-        )
-    return tuple(out)
+    ts = t[t >= t_k - GRID_RTOL * dt]
+    xi = np.empty((ts.size, Lam.shape[0]))
+    if ts.size:
+        xi[0] = sla.expm(Lam * (ts[0] - t_k)) @ rho
+        for j in range(1, ts.size):
+            xi[j] = E @ xi[j - 1]  # ξ_o(t) = e^{Λ(t − t_k)} ρ_o (11)
+    return SteadyState(
+        t_k=float(t_k),
+        rho_o=frozen(rho),
+        Lam=Lam,
+        X=X,
+        t=frozen(ts),
+        xi=frozen(xi),
+        x=frozen(xi @ X.T),  # x → X ξ_o (11)
+    )
+
+
+def _targets(pattern, Xp, Ycl, t, starts) -> tuple[SteadyState, ...]:
+    """ρ_o = Y_cl x_cl(t_k⁺) per segment (eq. (7) from the state after the jump)."""
+    return tuple(predict_steady_state(pattern.Lam, Xp, Ycl @ zk, t, t_k=tk) for tk, zk in starts)

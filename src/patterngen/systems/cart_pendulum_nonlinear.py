@@ -79,7 +79,11 @@ def accelerations(x, u: float, d: float = 0.0, p: CartPendulum = PAPER):
             p.m * p.g * p.ell * s + d * p.ell * c,  # θ: gravity, torque of d about the pivot
         ]
     )
-    xc_dd, theta_dd = np.linalg.solve(mass_matrix(theta, p), forces)
+    # M(q)⁻¹ in closed form: det M(q) = m ℓ² (M + m sin²θ) > 0
+    m_ell = p.m * p.ell
+    det = p.m * p.ell**2 * (p.M + p.m * s**2)
+    xc_dd = (p.m * p.ell**2 * forces[0] - m_ell * c * forces[1]) / det
+    theta_dd = (-m_ell * c * forces[0] + (p.M + p.m) * forces[1]) / det
     return float(theta_dd), float(xc_dd)
 
 
