@@ -130,6 +130,22 @@ def test_second_impulse_regulator_returns_optimal_replans(rp):
     assert abs(rp.measured["optimal"][1] - rp.measured["optimal"][0]) > 1.0
 
 
+def test_replanned_rho_is_theorem_2_at_t_11(rp):
+    """ρ_o := Y B1 w_o + Y (x(11) − x̂(11)) + ξ(11) with w_o = impulse(5) (Section V-C)."""
+    run = rp.optimal
+    res, p = run.design, run.params
+    pre = simulate_linear(
+        cp.linear_plant(p),
+        res.controller,
+        np.linspace(0.0, 11.0, 551),
+        impulses=[(0.0, cp.impulse(0.6, p))],
+    )
+    x, xhat, xi = pre.x[-1], pre.x_K[-1, :4], pre.x_K[-1, 4:]
+    rho = res.Y @ cp.linear_plant(p).B1 @ cp.impulse(5.0, p) + res.Y @ (x - xhat) + xi
+    assert np.allclose(run.sim.targets[1].rho_o, rho, rtol=1e-9, atol=1e-12)
+    assert run.sim.targets[1].t_k == 11.0
+
+
 def test_regulator_is_the_48_structure_with_zero_generator_feedback(rp):
     """(Y, V) = (0, 0): the generator gets no measurement, so ξ evolves as e^{Λt} ξ(0)."""
     sim = rp.regulator.sim

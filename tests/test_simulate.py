@@ -285,3 +285,22 @@ def test_predict_steady_state_matches_design_steady_state():
     assert late.t[0] == pytest.approx(7.02) and late.t.size == 1501 - 351
     # the first sample after t_k = 7.01 is e^{Λ·0.01} ρ_o
     assert np.allclose(late.xi[0], res.steady_state([0.01], rho)["xi"][0], rtol=1e-12)
+
+
+def test_controller_formats_agree_and_simulate_imports_no_matplotlib(problem):
+    plant, _, res = problem
+    C = res.controller
+    t = np.linspace(0.0, 2.0, 41)
+    imp = [(0.5, np.ones(plant.n_w))]
+    ref = simulate_linear(plant, C, t, impulses=imp)
+    for ctrl in ({k: getattr(C, k) for k in "ABCD"}, (C.A, C.B, C.C, C.D)):
+        assert np.array_equal(simulate_linear(plant, ctrl, t, impulses=imp).x, ref.x)
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, patterngen.simulate, patterngen.generators, "
+        "patterngen.reproduce.cart_pendulum; print('matplotlib' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.stdout.strip() == "False", out.stderr

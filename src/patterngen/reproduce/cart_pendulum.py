@@ -18,7 +18,9 @@ Ludeke & Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Section V.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
@@ -89,10 +91,13 @@ class Run:
 
 @dataclass(frozen=True, eq=False)
 class Fig3:
-    """Fig. 3: ``runs[name]`` for the Table I categories; ``offsets[name]`` is o_c (c₁ = 0)."""
+    """Fig. 3: ``runs[name]`` for the Table I categories; ``offsets[name]`` is o_c (c₁ = 0).
 
-    runs: dict
-    offsets: dict
+    Both are read-only mappings keyed by the category names ``"i"`` … ``"vi"``.
+    """
+
+    runs: Mapping[str, Run]
+    offsets: Mapping[str, float]
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,7 +113,7 @@ class Replanning:
     offsets : dict
         ``{"optimal": (o_c after 1st, after 2nd), "regulator": (…), "optimal_soft": (…)}``
         predicted from ρ_o after each impulse via (52).
-    measured : dict
+    measured : Mapping
         The same offsets measured from the simulation as the mean of ``x_c + ℓ_o θ`` over
         the last full period before the next impulse / the end.
     impulse_times : tuple of float
@@ -118,8 +123,8 @@ class Replanning:
     regulator: Run
     optimal_soft: Run
     target: SteadyState
-    offsets: dict
-    measured: dict
+    offsets: Mapping[str, tuple[float, ...]]
+    measured: Mapping[str, tuple[float, ...]]
     impulse_times: tuple
 
 
@@ -185,7 +190,7 @@ def fig3(p: cp.CartPendulum = PAPER, *, dt: float = 0.02, d: float = 1.0) -> Fig
         )
         if c[1] == 0:
             offsets[name] = cp.motion_parameters(c, sim.target.rho_o).o_c  # o_c of (52)
-    return Fig3(runs, offsets)
+    return Fig3(MappingProxyType(runs), MappingProxyType(offsets))
 
 
 def measured_offset(sim: Simulation, p: cp.CartPendulum, t_end: float) -> float:
@@ -260,7 +265,15 @@ def replanning(
     for key, run in (("optimal", opt), ("regulator", reg), ("optimal_soft", soft)):
         offsets[key] = tuple(cp.motion_parameters(c, s.rho_o).o_c for s in run.sim.targets)
         measured[key] = tuple(measured_offset(run.sim, run.params, te) for te in ends)
-    return Replanning(opt, reg, soft, opt.sim.targets[0], offsets, measured, t_k)
+    return Replanning(
+        opt,
+        reg,
+        soft,
+        opt.sim.targets[0],
+        MappingProxyType(offsets),
+        MappingProxyType(measured),
+        t_k,
+    )
 
 
 def theta_amplitude(sim: Simulation, window: float) -> float:
