@@ -1,0 +1,241 @@
+"""Exact simulation of the linear closed loop (1) + LTI controller under impulses.
+
+Between impulses w = 0 and the closed loop ``ẋ_cl = A_cl x_cl`` (``x_cl = col(x, x_K)``,
+from :func:`patterngen.analysis.closed_loop`) is propagated exactly on a uniform grid by
+``x_cl(t + Δt) = e^{A_cl Δt} x_cl(t)`` with one matrix exponential; an impulse
+``w_o δ(t − t_k)`` adds ``B_cl w_o`` to the closed-loop state (``B_cl`` contains
+``B_K D2 w_o``, the controller's jump through the measurement). No ODE solver is involved,
+so the result is exact up to rounding, at any step size.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from .._arrays import as_matrix, frozen
+from ..analysis import check_admissible, closed_loop
+from ..errors import AdmissibilityError, DimensionError
+from ..pattern import TargetPattern
+from ..plant import GeneralizedPlant
+from ._inputs import GRID_RTOL, impulse_list, initial_state, time_grid
+from .result import Simulation, SteadyState
+
+__all__ = ["eigenvectors_48", "predict_steady_state", "simulate_linear"]
+
+#: Relative residual above which user-given closed-loop eigenvectors are rejected.
+EIGEN_RTOL = 1e-8
+
+
+def eigenvectors_48(X, Y) -> tuple[np.ndarray, np.ndarray]:
+    """``(X_cl, Y_cl)`` of the closed loop with the controller (48), states ``col(x, x̂, ξ)``.
+
+    ``X_cl = col(X, X, I)`` and ``Y_cl = [Y, −Y, I]`` (Section IV: right eigenvector
+    col(X, I, 0) and left eigenvector row(0, I, Y) in the coordinates (x̂, ξ, e)), for any
+    (48) whose generator gain Ṽ and Y satisfy ``Y(A + 𝓕C2) − ΛY = ṼC2``; in particular
+    ``Y = 0`` for the classical regulator Ṽ = 0 of Section V-C. Then
+    ``ρ_o = Y_cl x_cl(t_k⁺)`` is Theorem 2's ``(YB1 + VD2)w_o + Y(x − x̂) + ξ`` at ``t_k⁻``.
+
+    Examples
+    --------
+    >>> Xcl, Ycl = eigenvectors_48(np.ones((2, 1)), np.zeros((1, 2)))
+    >>> Xcl.ravel().tolist(), Ycl.ravel().tolist()
+    ([1.0, 1.0, 1.0, 1.0, 1.0], [0.0, 0.0, -0.0, -0.0, 1.0])
+    """
+    X, Y = np.asarray(X, dtype=float), np.asarray(Y, dtype=float)
+    r = X.shape[1]
+    return np.vstack([X, X, np.eye(r)]), np.hstack([Y, -Y, np.eye(r)])
+
+
+def simulate_linear(
+    plant: GeneralizedPlant,
+    controller,
+    t,
+    *,
+    impulses=(),
+    x0=None,
+    controller_state0=None,
+    pattern: TargetPattern | None = None,
+    X=None,
+    eigenvectors=None,
+) -> Simulation:
+    """Simulate ``plant`` (1) with an LTI ``controller`` (y to u) under impulses, exactly.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+    controller : control.StateSpace, dict or (A, B, C, D) tuple
+        Any continuous-time LTI controller from y to u (see
+        :func:`patterngen.analysis.controller_arrays`).
+    t : (N,) array_like
+        Uniform, increasing sample times (e.g. ``np.linspace(0, 25, 2501)``).
+    impulses : sequence of (t_k, w_o)
+        Impulses ``w(t) = Σ w_o δ(t − t_k)`` with ``t[0] ≤ t_k ≤ t[-1]``; ``t_k`` need not be
+        on the grid. ``w_o`` is in the units of the plant's input w (for the
+        cart–pendulum, :func:`~patterngen.systems.cart_pendulum.impulse`). Sensor noise is
+        zero between impulses.
+    x0, controller_state0 : array_like, optional
+        Initial plant and controller states (zeros by default).
+    pattern : TargetPattern, optional
+        If given, the predicted steady state (11) of every segment is returned in
+        ``targets``, from the closed loop's own Λ-eigenstructure (:func:`check_admissible`).
+    X : (n, r) array_like, optional
+        The state pattern; fixes the normalization of ρ_o (use the design's X). When X
+        does not have full column rank (e.g. Table I (ii)), part of ρ_o is invisible in x
+        and its normalization is not unique; pass ``eigenvectors`` to fix it.
+    eigenvectors : (X_cl, Y_cl), optional
+        The closed loop's Λ-eigenvectors (``A_cl X_cl = X_cl Λ``, ``Y_cl A_cl = Λ Y_cl``,
+        ``Y_cl X_cl = I``), e.g. :func:`eigenvectors_48`; checked, then used instead of
+        :func:`check_admissible` so that ``rho_o`` is in their coordinates.
+
+    Returns
+    -------
+    Simulation
+        ``method == "expm"``.
+
+    Raises
+    ------
+    DimensionError, NonFiniteError
+        Bad shapes or values of the controller, ``x0``, ``controller_state0`` or an impulse.
+    SimulationError
+        If ``t`` is not a uniform increasing grid or an impulse lies outside it.
+    AdmissibilityError
+        If ``pattern`` is given and the controller is not admissible (no target exists),
+        or ``eigenvectors`` are not Λ-eigenvectors of this closed loop.
+
+    Examples
+    --------
+    The sliding block of Section II-B comes to rest where the optimal controller chose:
+
+    >>> import patterngen as pg
+    >>> from patterngen.examples import double_integrator
+    >>> plant, pattern, X, U = double_integrator()
+    >>> res = pg.design(plant, pattern, X=X, U=U)
+    >>> sim = simulate_linear(plant, res.controller, np.linspace(0, 20, 201),
+    ...                       impulses=[(0.0, [1.0, 0.0])], pattern=pattern, X=X)
+    >>> bool(np.isclose(sim.x[-1, 0], sim.target.x[-1, 0], atol=1e-4))
+    True
+    >>> bool(np.allclose(sim.target.rho_o, res.rho_o([1.0, 0.0])))
+    True
+    """
+    if not isinstance(plant, GeneralizedPlant):
+        raise DimensionError(f"plant should be a GeneralizedPlant, got {type(plant).__name__}")
+    cl = closed_loop(plant, controller)
+    t, dt = time_grid(t)
+    imps = impulse_list(impulses, plant.n_w, t)
+    n, N = plant.n, cl.A.shape[0]
+    z = np.concatenate(
+        [initial_state(x0, n, "x0"), initial_state(controller_state0, N - n, "controller_state0")]
+    )
+    A, B = cl.A, cl.B
+    Phi = sla.expm(A * dt)  # exact discretization: x_cl(t + Δt) = e^{A_cl Δt} x_cl(t)
+    snap = GRID_RTOL * dt
+    Z = np.empty((t.size, N))
+    starts: list[tuple[float, np.ndarray]] = []  # (t_k, x_cl(t_k⁺)) of each segment
+    k = 0
+    while k < len(imps) and imps[k][0] <= t[0] + snap:
+        z = z + B @ imps[k][1]  # an impulse adds B_cl w_o
+        k += 1
+    starts.append((float(t[0]), z.copy()))
+    Z[0] = z
+    for i in range(1, t.size):
+        tau = t[i - 1]
+        while k < len(imps) and imps[k][0] <= t[i] + snap:
+            tk = t[i] if imps[k][0] >= t[i] - snap else imps[k][0]
+            if tk > tau:
+                z = (Phi if (tau == t[i - 1] and tk == t[i]) else sla.expm(A * (tk - tau))) @ z
+                tau = tk
+            z = z + B @ imps[k][1]
+            k += 1
+            if starts[-1][0] == tk:
+                starts[-1] = (float(tk), z.copy())
+            else:
+                starts.append((float(tk), z.copy()))
+        if tau < t[i]:
+            z = (Phi if tau == t[i - 1] else sla.expm(A * (t[i] - tau))) @ z
+        Z[i] = z
+    if pattern is None and eigenvectors is not None:
+        raise DimensionError("eigenvectors need the pattern (for Λ); pass pattern= as well")
+    targets = ()
+    if pattern is not None:
+        Xcl, Ycl = _eigenvectors(plant, pattern, controller, X, eigenvectors, cl.A)
+        targets = _targets(pattern, Xcl[:n], Ycl, t, starts)
+    return Simulation(
+        t=frozen(t),
+        x=frozen(Z[:, :n]),
+        x_K=frozen(Z[:, n:]),
+        u=frozen(Z @ cl.Cu.T),
+        y=frozen(Z @ cl.Cy.T),
+        impulses=imps,
+        targets=targets,
+        method="expm",
+        message=f"exact discretization, {t.size} samples, {len(imps)} impulse(s)",
+    )
+
+
+def _eigenvectors(plant, pattern, controller, X, eigenvectors, Acl):
+    if eigenvectors is None:
+        report = check_admissible(plant, pattern, controller, X=X)
+        if not report.admissible:
+            raise AdmissibilityError(
+                f"no steady state to predict: the controller is not admissible ({report.reason})"
+            )
+        return report.X_cl, report.Y_cl
+    N, r, Lam = Acl.shape[0], pattern.r, pattern.Lam
+    try:
+        Xcl, Ycl = eigenvectors
+    except (TypeError, ValueError) as e:
+        raise DimensionError("eigenvectors should be a pair (X_cl, Y_cl)") from e
+    Xcl = as_matrix(Xcl, "X_cl", (N, r), hint="X_cl is (n + n_K) × r")
+    Ycl = as_matrix(Ycl, "Y_cl", (r, N), hint="Y_cl is r × (n + n_K)")
+    scale = max(1.0, float(np.linalg.norm(Acl)) + float(np.linalg.norm(Lam)))
+    checks = {
+        "A_cl X_cl = X_cl Λ": np.linalg.norm(Acl @ Xcl - Xcl @ Lam) / (scale * np.linalg.norm(Xcl)),
+        "Y_cl A_cl = Λ Y_cl": np.linalg.norm(Ycl @ Acl - Lam @ Ycl) / (scale * np.linalg.norm(Ycl)),
+        "Y_cl X_cl = I": np.linalg.norm(Ycl @ Xcl - np.eye(r)) / np.sqrt(r),
+    }
+    for what, res in checks.items():
+        if not res <= EIGEN_RTOL:
+            raise AdmissibilityError(
+                f"eigenvectors: {what} fails for this closed loop (relative residual {res:.1e})"
+            )
+    return Xcl, Ycl
+
+
+def predict_steady_state(Lam, X, rho_o, t, *, t_k: float = 0.0) -> SteadyState:
+    """The target (11) ``ξ_o = e^{Λ(t − t_k)} ρ_o``, ``x = X ξ_o`` on the samples ``t ≥ t_k``.
+
+    ``t`` must be a uniform grid; one matrix exponential, then repeated multiplication.
+
+    Examples
+    --------
+    >>> ss = predict_steady_state([[0.0, 1.0], [0.0, 0.0]], [[1.0, 0.0]], [2.0, 0.5],
+    ...                           np.linspace(0, 4, 5), t_k=1.0)
+    >>> ss.t.tolist(), ss.x[:, 0].tolist()  # 2 + 0.5 (t − 1)
+    ([1.0, 2.0, 3.0, 4.0], [2.0, 2.5, 3.0, 3.5])
+    """
+    Lam = as_matrix(Lam, "Lam")
+    X = as_matrix(X, "X", (None, Lam.shape[0]), hint="X is n × r with r = size of Λ")
+    rho = np.asarray(rho_o, dtype=float).reshape(Lam.shape[0])
+    t, dt = time_grid(t)
+    E = sla.expm(Lam * dt)
+    ts = t[t >= t_k - GRID_RTOL * dt]
+    xi = np.empty((ts.size, Lam.shape[0]))
+    if ts.size:
+        xi[0] = sla.expm(Lam * (ts[0] - t_k)) @ rho
+        for j in range(1, ts.size):
+            xi[j] = E @ xi[j - 1]  # ξ_o(t) = e^{Λ(t − t_k)} ρ_o (11)
+    return SteadyState(
+        t_k=float(t_k),
+        rho_o=frozen(rho),
+        Lam=Lam,
+        X=X,
+        t=frozen(ts),
+        xi=frozen(xi),
+        x=frozen(xi @ X.T),  # x → X ξ_o (11)
+    )
+
+
+def _targets(pattern, Xp, Ycl, t, starts) -> tuple[SteadyState, ...]:
+    """ρ_o = Y_cl x_cl(t_k⁺) per segment (eq. (7) from the state after the jump)."""
+    return tuple(predict_steady_state(pattern.Lam, Xp, Ycl @ zk, t, t_k=tk) for tk, zk in starts)
