@@ -16,7 +16,15 @@ import scipy.linalg as sla
 from ._arrays import as_matrix
 from .errors import DimensionError, PatternAssumptionError
 
-__all__ = ["TargetPattern", "combine", "constant", "jordan", "oscillation", "ramp"]
+__all__ = [
+    "TargetPattern",
+    "combine",
+    "constant",
+    "exp_trajectory",
+    "jordan",
+    "oscillation",
+    "ramp",
+]
 
 #: An eigenvalue of Λ with real part below ``−ASSUMPTION1_RTOL · max(1, ‖Λ‖)`` is stable.
 ASSUMPTION1_RTOL = 1e-9
@@ -105,10 +113,35 @@ class TargetPattern:
         >>> float(osc.trajectory([np.pi / 2], [0.0, 1.0])[0, 0])  # sin(π/2 + 0)
         1.0
         """
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        rho = np.asarray(rho_o, dtype=float).reshape(self.r)
         M = (self.Pi if self.Pi is not None else np.eye(self.r)) if M is None else np.asarray(M)
-        return np.stack([M @ (sla.expm(self.Lam * tk) @ rho) for tk in t])
+        return exp_trajectory(self.Lam, t, rho_o) @ M.T
+
+
+def exp_trajectory(Lam: np.ndarray, t, rho_o) -> np.ndarray:
+    """``e^{Λ t_k} ρ_o`` for every ``t_k`` (rows), stepping through the sorted times.
+
+    One matrix exponential per distinct time step (one in all on a uniform grid).
+
+    Examples
+    --------
+    >>> exp_trajectory(np.array([[0.0, 1.0], [0.0, 0.0]]), [2.0, 0.0, 1.0], [1.0, 0.5]).tolist()
+    [[2.0, 0.5], [1.0, 0.5], [1.5, 0.5]]
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    Lam = np.asarray(Lam, dtype=float)
+    rho = np.asarray(rho_o, dtype=float).reshape(Lam.shape[0])
+    order = np.argsort(t, kind="stable")
+    out = np.empty((t.size, rho.size))
+    cache: dict[float, np.ndarray] = {}
+    state, now = rho, 0.0
+    for k in order:
+        step = float(t[k] - now)
+        key = round(step, 12)
+        if key not in cache:
+            cache[key] = sla.expm(Lam * step)
+        state, now = cache[key] @ state, float(t[k])
+        out[k] = state
+    return out
 
 
 def oscillation(

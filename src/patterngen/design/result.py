@@ -6,9 +6,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 
-from ..pattern import TargetPattern
+from ..pattern import TargetPattern, exp_trajectory
 from ..plant import GeneralizedPlant
 
 __all__ = ["DesignResult"]
@@ -112,8 +111,7 @@ class DesignResult:
         and, when Π is given, ``"p"``.
         """
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        rho = np.asarray(rho_o, dtype=float).reshape(self.pattern.r)
-        xi = np.stack([sla.expm(self.pattern.Lam * tk) @ rho for tk in t])
+        xi = exp_trajectory(self.pattern.Lam, t, rho_o)  # ξ_o = e^{Λt} ρ_o (11)
         out = {"t": t, "xi": xi, "x": xi @ self.X.T, "u": xi @ self.U.T, "z": xi @ self.Z.T}
         if self.pattern.Pi is not None:
             out["p"] = xi @ self.pattern.Pi.T
