@@ -44,6 +44,7 @@ def main(argv=None) -> int:
 
     head = machine()
     print(head, file=sys.stderr)
+    step("Riccati back ends, one verified CARE (the choice of `auto`)", suite.backends_by_size, ns)
     d_rows = step("Design against its two Riccati solves", suite.design_vs_riccati, ns)
     s_rows = step(
         "Fast Riccati back end against scipy's CARE (whole design)",

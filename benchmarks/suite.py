@@ -199,6 +199,40 @@ def versus_naive(ns):
     return rows, "\n".join(lines)
 
 
+def backends_by_size(ns, scipy_max=800):
+    """One verified care() per back end and size: the evidence for ``AUTO_THRESHOLDS``."""
+    rows = []
+    for n in ns:
+        plant, _ = chain(n)
+        A, B2, C1 = plant.A, plant.B2, plant.C1
+        row = {"n": n}
+        with threadpool_limits(1):
+            for backend in cb.available():
+                if backend == "scipy" and n > scipy_max:
+                    continue
+                reps = 3 if n <= 200 else 1
+                ts = [
+                    timed(lambda backend=backend: care(A, B2, C1.T @ C1, backend=backend))
+                    for _ in range(reps)
+                ]
+                row[backend] = float(np.median(ts))
+        row["auto"] = choose_backend(n)
+        rows.append(row)
+    names = cb.available()
+    lines = [
+        "| n | " + " | ".join(f"{b} [s]" for b in names) + " | fastest | auto picks |",
+        "|---|" + "---|" * (len(names) + 2),
+    ]
+    for r in rows:
+        got = {b: r[b] for b in names if b in r}
+        lines.append(
+            f"| {r['n']} | "
+            + " | ".join(f"{r[b]:.3f}" if b in r else "—" for b in names)
+            + f" | {min(got, key=got.get)} | {r['auto']} |"
+        )
+    return rows, "\n".join(lines)
+
+
 def threading(n: int = 400, reps: int = 3):
     """Each back end with BLAS limited to 1 thread against 2 threads (the raw solver)."""
     plant, _ = chain(n)
