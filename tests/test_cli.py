@@ -147,3 +147,31 @@ def test_console_script_and_module_entry_points(tmp_path):
             [*cmd, "design", str(tmp_path / "none.json")], capture_output=True, text=True
         )
         assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "Traceback" not in bad.stderr
+
+
+def test_check_reports_the_assumptions(tmp_path, capsys):
+    code, out, _ = run(capsys, "check", write(tmp_path, "s.json", cart_spec()))
+    assert code == 0 and "3(iv)" in out and "FAILS" not in out
+    bad = {**cart_spec(), "C2": [[0.0, 1.0, 0.0, 0.0]]}  # only θ̇: the cart position is invisible
+    code, out, _ = run(capsys, "check", write(tmp_path, "b.json", bad))
+    assert code == 0 and "FAILS" in out and "(C2, A) is not detectable" in out
+
+
+@pytest.mark.parametrize(
+    ("ctrl", "match"),
+    [
+        ({"A": [[0.0]], "B": [[1.0]], "C": [[1.0]]}, r"missing the matrices \['D'\]"),
+        (
+            {"A": [[0.0]], "B": [[1.0, 2.0]], "C": [[1.0]], "D": [[0.0]]},
+            r"controller B has 2 columns",
+        ),
+        ({"A": [[0.0, 1.0]], "B": [[1.0]], "C": [[1.0]], "D": [[0.0]]}, r"controller A should be"),
+        ("{", r"not valid JSON"),
+    ],
+)
+def test_malformed_controllers_give_one_line_and_exit_2(tmp_path, capsys, ctrl, match):
+    import re
+
+    spec = write(tmp_path, "spec.json", cart_spec())
+    code, out, err = run(capsys, "cost", spec, "--controller", write(tmp_path, "k.json", ctrl))
+    assert code == 2 and out == "" and err.count("\n") == 1 and re.search(match, err), err
