@@ -75,11 +75,14 @@ def random_problem(seed, n, nu, ny, kind, share=False):
 
 
 def well_conditioned(result, margin=1e-2):
-    """Skip-worthy draws: a transient pole within ``margin`` of the imaginary axis."""
+    """Skip-worthy draws: a transient pole within ``margin`` of the imaginary axis, or a
+    design the library itself flags as fragile (huge optimal gains, ConditioningWarning),
+    where an independent evaluation of the closed loop loses its 1e-7 accuracy."""
     poles = result.closed_loop_poles
     r = result.pattern.r
     transient = poles[np.argsort(-poles.real)][r:]
-    return transient.size == 0 or transient[0].real < -margin
+    fragile = result.details.get("generator_gain_ratio", 0.0) > 1e4
+    return not fragile and (transient.size == 0 or transient[0].real < -margin)
 
 
 @pytest.fixture

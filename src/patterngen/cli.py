@@ -17,6 +17,7 @@ import math
 import os
 import sys
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -316,7 +317,12 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``patterngen`` console script; returns the exit status."""
     try:
         args = build_parser().parse_args(argv)
-        return args.func(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            code = args.func(args)
+        for w in caught:  # one line each, like the errors
+            print("warning: " + " ".join(str(w.message).split()), file=sys.stderr)
+        return code
     except SystemExit as e:  # --help and --version
         return int(e.code or 0)
     except (_UsageError, PatterngenError, ValueError, ArithmeticError, OSError) as e:

@@ -17,6 +17,7 @@ from numpy.linalg import LinAlgError
 __all__ = [
     "AdmissibilityError",
     "AssumptionError",
+    "ConditioningWarning",
     "DetectabilityError",
     "DimensionError",
     "GeneratorError",
@@ -126,6 +127,10 @@ class SolverError(PatterngenError, LinAlgError):
 
 class VerificationError(PatterngenError, LinAlgError):
     """A design failed its own check (residual, spectrum or cost) and was not returned."""
+
+
+class ConditioningWarning(UserWarning):
+    """A design succeeded but is numerically fragile (e.g. very large optimal gains)."""
 
 
 class RiccatiFallbackWarning(UserWarning):

@@ -15,13 +15,15 @@ and an ordered Schur form of A for the assumption checks) and O(r² n_y n²); me
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
 
 from .._arrays import frozen
 from ..analysis.transient import transient_cost
-from ..errors import VerificationError
+from ..errors import ConditioningWarning, VerificationError
 from ..linalg.riccati import care
 from ..regulator import dual_regulator_basis, dual_regulator_residual
 from .common import check_types, resolve_xu
@@ -34,6 +36,8 @@ __all__ = ["design_riccati", "varrho"]
 COST_RTOL = 1e-7
 #: Largest accepted relative residual of the dual regulator equation (25).
 DUAL_RTOL = 1e-9
+#: ‖Ṽ‖ / max(1, ‖𝓕‖) above which the design warns that it is numerically fragile.
+FRAGILE_GAIN = 1e4
 
 
 def varrho(plant, X, U, Y, V, P, Q) -> tuple[float, float]:
@@ -101,7 +105,14 @@ def design_riccati(
     poles = np.concatenate(
         [lqr.closed_loop_eigenvalues, pattern.eigenvalues(), kal.closed_loop_eigenvalues]
     )
-    details = {"cost_dual": dual, "cost_h2": h2}
+    gain = float(np.linalg.norm(Vt)) / max(1.0, float(np.linalg.norm(F)))
+    details = {"cost_dual": dual, "cost_h2": h2, "generator_gain_ratio": gain}
+    if gain > FRAGILE_GAIN:
+        warnings.warn(
+            f"the optimal generator gain ‖Ṽ‖ is {gain:.1e} times the Kalman gain ‖𝓕‖ "
+            f"(γ* = {primal:.3g} against the LQG cost {h2:.3g}): the optimum is approached "
+            "only with very large gains, e.g. when Λ can absorb every plant mode (r ≥ n); "
+            "the controller is numerically fragile", ConditioningWarning, stacklevel=3)
     if verify == "full":
         tc = transient_cost(plant, pattern, controller, X=X)
         if tc.cost is None or not np.isfinite(tc.cost):
