@@ -24,6 +24,7 @@ __all__ = [
     "OrthogonalityError",
     "PatternAssumptionError",
     "PatterngenError",
+    "RankDeficiencyError",
     "RegulatorEquationError",
     "RegulatorInfeasibleError",
     "RiccatiError",
@@ -81,6 +82,10 @@ class DetectabilityError(AssumptionError):
 
 class OrthogonalityError(AssumptionError):
     """Assumption 3(iii) or 3(iv), D1ᵀ[C1 D1] = [0 I] or D2[B1ᵀ D2ᵀ] = [0 I], fails."""
+
+
+class RankDeficiencyError(AssumptionError):
+    """A matrix the theory needs of full rank is rank deficient (D1 or D2 for Theorem 1)."""
 
 
 class RegulatorEquationError(AssumptionError):

@@ -1,14 +1,15 @@
-"""Design routes: Theorem 2 (``riccati``); more routes register here as they are built."""
+"""Design routes: Theorem 2 (``riccati``), Theorem 1 (``lmi``); routes register in ``_ROUTES``."""
 
 from __future__ import annotations
 
+from .lmi import design_lmi
 from .result import DesignResult
 from .riccati import design_riccati, varrho
 
 __all__ = ["METHODS", "DesignResult", "design", "varrho"]
 
 #: method name → route ``f(plant, pattern, X, U, *, verify, **options) -> DesignResult``.
-_ROUTES = {"riccati": design_riccati}
+_ROUTES = {"riccati": design_riccati, "lmi": design_lmi}
 METHODS = tuple(_ROUTES)
 
 
@@ -26,8 +27,10 @@ def design(
     X, U : (n, r), (n_u, r) array_like, optional
         A solution of the regulator equation (9). When omitted, (9) is solved from the
         pattern's Π and the plant's (Cp, Dp), and the minimum-‖U‖_F solution is used.
-    method : {"riccati"}
-        ``"riccati"``: Theorem 2 (needs Assumption 3).
+    method : {"riccati", "lmi"}
+        ``"riccati"``: Theorem 2 (needs Assumption 3). ``"lmi"``: Theorem 1, for plants
+        without Assumption 3 (needs the ``lmi`` extra, cvxpy and clarabel); see
+        :func:`patterngen.design.lmi.design_lmi` for its fields and accuracy.
     verify : {"structure", "full"}
         ``"structure"`` checks every equation residual, the closed-loop spectrum
         eig(A + B2𝒦) ∪ eig(Λ) ∪ eig(A + 𝓕C2) and the cost through the Gramians of
