@@ -31,10 +31,13 @@ Section V and on random plants; see ``tests/test_lmi.py`` and ``benchmarks/bench
    the cart–pendulum). Where the infimum needs ``det(I − XY) → 0`` (Lemma 3; e.g.
    γ* = 0 because Λ absorbs every plant mode) no strictly feasible point is near the
    optimum and we raise :class:`~patterngen.errors.VerificationError`.
-5. **Attempts.** Clarabel at tolerance 1e-10 (status must be "optimal"); if not, at 1e-8;
-   then once more after rebalancing with the LMI's own (Q, P) and without Clarabel's
-   equilibration. The first attempt whose controller verifies within ``gap_target`` is
-   returned, else the best one within ``gap_rtol``.
+5. **Two passes.** Pass 1 in the predicted scaling, Clarabel at tolerance 1e-9 without its
+   own equilibration (our scaling replaces it; with it, accuracy on plants without
+   Assumption 3 was 10–1000× worse), falling back to 1e-8 with equilibration if the status
+   is not "optimal". Pass 2, unless pass 1 already verifies to 1e-10: rebalanced with pass
+   1's own (Q, P), at 1e-10 (fallback 1e-8 with equilibration). Of the verified candidates
+   within ``gap_rtol`` the one with the lowest verified cost is returned: every verified
+   cost is attained by a controller, so the lowest is the closest to γ*.
 6. **Verification.** The controller is evaluated by the independent
    :func:`~patterngen.transient_cost`: it must be admissible and its cost γ must agree
    with the LMI objective, ``lmi_gap = |γ − tr ℧| / tr ℧ ≤ gap_rtol``. ``result.cost`` is
@@ -84,8 +87,12 @@ COND_MAX = 1e12
 EFFECTIVE_RTOL = 1e-9
 #: Largest accepted relative residual of (25) after undoing the scaling.
 DUAL_RTOL = 1e-8
-#: Clarabel's tolerances: pass 1, and pass 2 (then PASS1_TOL again if not reached).
-PASS1_TOL, PASS2_TOL = 1e-8, 1e-10
+#: Clarabel's iteration limit.
+MAX_ITER = 400
+#: Clarabel's (tolerance, equilibration) for pass 1 and pass 2; within a pass the next
+#: setting is tried only if the previous one did not end with status "optimal".
+PASS1 = ((1e-9, False), (1e-8, True))
+PASS2 = ((1e-10, False), (1e-8, True))
 
 
 def design_lmi(
@@ -125,13 +132,19 @@ def design_lmi(
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
     cp = _import_cvxpy()
     X, U, reg = resolve_xu(plant, pattern, X, U)
-    plant.assumptions(X).require("3(ii)", "2")
+    report = plant.assumptions(X)
+    report.require("3(ii)")  # (A, B2) stabilizable, (C2, A) detectable
+    report.require("2")
     _require_full_rank(plant)
 
     t0 = time.perf_counter()
     cands, statuses = _two_passes(cp, plant, pattern, X, U)
     valid = [c for c in cands if c["gap"] is not None]
-    best = min(valid, key=lambda c: c["gap"]) if valid else None
+    within = [c for c in valid if c["gap"] <= gap_rtol]
+    if within:  # every verified cost is attained: the lowest is the closest to γ*
+        best = min(within, key=lambda c: c["cost"])
+    else:
+        best = min(valid, key=lambda c: c["gap"]) if valid else None
     seconds = time.perf_counter() - t0
     if best is None:
         if "optimal" not in statuses:
@@ -154,32 +167,30 @@ def design_lmi(
 
 def _two_passes(cp, plant, pattern, X, U):
     """Pass 1 in the predicted scaling; pass 2 rebalanced from pass 1 (module docstring)."""
-    statuses = []
+    statuses, cands = [], []
 
-    def attempt(scaling, tol, equilibrate):
-        data = scaling.apply(plant, X, U)
-        sol = _solve_theorem1(cp, data, pattern, tol, equilibrate)
-        statuses.append(sol["status"])
-        if sol["status"] != "optimal":
-            return sol, None
-        sol["objective"] = sol["value"] / scaling.cw**2
-        cand = _candidate(plant, pattern, X, U, data, scaling, sol)
-        cand.update(attempts=len(statuses), scaling=scaling)
-        return sol, cand
+    def attempts(scaling, settings):
+        sol = {}
+        for tol, equilibrate in settings:  # the first "optimal" one ends the pass
+            data = scaling.apply(plant, X, U)
+            new = _solve_theorem1(cp, data, pattern, tol, equilibrate)
+            statuses.append(new["status"])
+            sol = new if "Q" in new or "Q" not in sol else sol
+            if new["status"] == "optimal":
+                new["objective"] = new["value"] / scaling.cw**2
+                cand = _candidate(plant, pattern, X, U, data, scaling, new)
+                cand.update(attempts=len(statuses), scaling=scaling)
+                cands.append(cand)
+                break
+        return sol
 
     scaling = h2_preconditioner(plant)
-    sol, cand = attempt(scaling, PASS1_TOL, True)
-    if "Q" not in sol:  # Clarabel failed outright: once more without its equilibration
-        sol, cand = attempt(scaling, PASS1_TOL, False)
-    cands = [cand]
-    done = cand is not None and cand["gap"] is not None and cand["gap"] <= GAP_TARGET
+    sol = attempts(scaling, PASS1)
+    done = bool(cands) and cands[-1]["gap"] is not None and cands[-1]["gap"] <= GAP_TARGET
     if "Q" in sol and not done:
         scaling = scaling.rebalanced(sol["Q"], sol["P"], sol["value"] / scaling.cw**2)
-        sol, cand = attempt(scaling, PASS2_TOL, True)
-        if sol["status"] != "optimal":
-            sol, cand = attempt(scaling, PASS1_TOL, True)
-        cands.append(cand)
-    return [c for c in cands if c is not None], statuses
+        attempts(scaling, PASS2)
+    return cands, statuses
 
 
 def _import_cvxpy():
@@ -247,7 +258,7 @@ def _solve_theorem1(cp, d, pattern, tol, equilibrate) -> dict:
     L2 = cp.bmat([[bP, bG], [bG.T, Om]])
     L1, L2 = (L1 + L1.T) / 2, (L2 + L2.T) / 2
     prob = cp.Problem(cp.Minimize(cp.trace(Om)), [L1 << 0, L2 >> 0])  # (45), closed
-    opts = dict(tol_feas=tol, tol_gap_abs=tol, tol_gap_rel=tol, max_iter=400)
+    opts = dict(tol_feas=tol, tol_gap_abs=tol, tol_gap_rel=tol, max_iter=MAX_ITER)
     opts["equilibrate_enable"] = equilibrate
     try:
         with warnings.catch_warnings():  # the status is checked below
@@ -323,7 +334,12 @@ def _candidate(plant, pattern, X, U, d, scaling, sol) -> dict:
     tc = transient_cost(plant, pattern, ctrl, X=X)
     out.update(phi=phi, theta=theta, ctrl=ctrl, tc=tc)
     if tc.cost is None or not math.isfinite(tc.cost):
-        out["reason"] = f"the reconstructed controller failed transient_cost: {tc.reason}"
+        out["reason"] = (
+            f"the reconstructed controller failed transient_cost ({tc.reason}); "
+            f"cond(I − XY) = {phi.cond_T:.1e}, cond(R) = {phi.cond_R:.1e}: if the optimum "
+            "needs det(I − XY) → 0 (Lemma 3, e.g. γ* = 0) no strictly feasible LMI point "
+            "reaches it; use method='riccati' when Assumption 3 holds"
+        )
         return out
     floor = 1e-12 * scaling.cost_h2 if scaling.cost_h2 else np.finfo(float).tiny
     out["cost"] = tc.cost

@@ -128,6 +128,7 @@ class LmiScaling:
         """The same construction from an LMI solution ``(Q, P)`` given in scaled coordinates."""
         Qo = self.Ts @ Q @ self.Ts.T
         Po = self.Ts_inv.T @ P @ self.Ts_inv
+        cost = max(cost, 1e-6 / self.cw**2)  # γ* ≈ 0 is no scale: keep ≥ 1e-6 of the old one
         return _build(Qo, Po, self.K, self.F, cost, "lmi", self.cost_h2)
 
 
