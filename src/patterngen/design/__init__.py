@@ -5,11 +5,16 @@ from __future__ import annotations
 from .lmi import design_lmi
 from .result import DesignResult
 from .riccati import design_riccati, varrho
+from .state_feedback import design_state_feedback
 
 __all__ = ["METHODS", "DesignResult", "design", "varrho"]
 
 #: method name → route ``f(plant, pattern, X, U, *, verify, **options) -> DesignResult``.
-_ROUTES = {"riccati": design_riccati, "lmi": design_lmi}
+_ROUTES = {
+    "riccati": design_riccati,
+    "lmi": design_lmi,
+    "state-feedback": design_state_feedback,
+}
 METHODS = tuple(_ROUTES)
 
 
@@ -27,10 +32,12 @@ def design(
     X, U : (n, r), (n_u, r) array_like, optional
         A solution of the regulator equation (9). When omitted, (9) is solved from the
         pattern's Π and the plant's (Cp, Dp), and the minimum-‖U‖_F solution is used.
-    method : {"riccati", "lmi"}
+    method : {"riccati", "lmi", "state-feedback"}
         ``"riccati"``: Theorem 2 (needs Assumption 3). ``"lmi"``: Theorem 1, for plants
         without Assumption 3 (needs the ``lmi`` extra, cvxpy and clarabel); see
         :func:`patterngen.design.lmi.design_lmi` for its fields and accuracy.
+        ``"state-feedback"``: Corollary 1, y = x (the plant's C2, D2 are ignored and the
+        controller's input is x); see :mod:`patterngen.design.state_feedback`.
     verify : {"structure", "full"}
         ``"structure"`` checks every equation residual, the closed-loop spectrum
         eig(A + B2𝒦) ∪ eig(Λ) ∪ eig(A + 𝓕C2) and the cost through the Gramians of

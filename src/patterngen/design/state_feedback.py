@@ -1,0 +1,294 @@
+"""Corollary 1: the optimal state feedback (y = x), its full-information form, and (49).
+
+Ludeke & Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Corollary 1, Appendix E and
+Section IV-B.
+
+The measurement is the state, ``y = x``: only ``(A, B1, B2, C1, D1)`` of the plant and
+``(X, U)`` are used; the plant's ``C2`` and ``D2`` are ignored. The returned controller
+is a ``StateSpace`` from x to u. It is verified on the plant with ``C2 = I``, ``D2 = 0``
+(:func:`state_feedback_plant`). Assumption 3(iii), ``D1ᵀ[C1 D1] = [0 I]``, is needed, as
+for Theorem 2, and so are (A, B2) stabilizable and (C1, A) detectable.
+
+**The rank-deficient case.** Corollary 1 writes ``Y = (Xᵀ𝒫X)⁻¹Xᵀ𝒫``, which needs
+``Xᵀ𝒫X`` invertible; it is singular for Table I's patterns with a zero column in X. From
+Appendix E, for a controller (10) with y = x the cost is bounded below by
+``tr((TB1)ᵀ𝒫(TB1))``, ``T = I − XY``, and, for y = x, (25) reads ``ΛY = YA + V``: it
+defines V for every Y, so Y is free. Factor ``𝒫 = LLᵀ`` and put ``M = LᵀX``, ``b = LᵀB1``:
+
+    tr((TB1)ᵀ𝒫(TB1)) = ‖b − M (Y B1)‖²_F,
+
+a linear least-squares problem in ``Y B1`` whose normal equations
+``Xᵀ𝒫X (YB1) = Xᵀ𝒫B1`` are consistent for every rank of ``Xᵀ𝒫X``. Its minimum is
+``‖(I − MM⁺)b‖²_F = tr(B1ᵀ𝒫ₓB1)`` with
+
+    𝒫ₓ = L (I − MM⁺) Lᵀ = 𝒫 − 𝒫X (Xᵀ𝒫X)⁺ Xᵀ𝒫     (M⁺ = (MᵀM)⁺Mᵀ),
+
+attained, for every B1, by ``Y = M⁺Lᵀ = (Xᵀ𝒫X)⁺Xᵀ𝒫``: the paper's formula with the
+pseudo-inverse, to which it reduces when ``Xᵀ𝒫X`` is invertible. Rows of Y along
+``null(Xᵀ𝒫X)`` get the minimum-norm value 0: those components of ξ do not move the plant.
+The bound is attained, not only approached: with ``ξ = Yx − η`` the controller below gives
+
+    ξ̇ = Λξ + Y B1 w,   χ̇ = (A + B2𝒦)χ + T B1 w,   z = (C1 + D1𝒦)χ + Z ξ,   χ = x − Xξ,
+
+(using ``AX + B2U = XΛ``, ``V = ΛY − YA``), so 𝔉_s = (C1 + D1𝒦)(sI − A − B2𝒦)⁻¹TB1 and
+γ = tr((TB1)ᵀ𝒫(TB1)), 𝒫 being the observability Gramian of (C1 + D1𝒦, A + B2𝒦) under
+Assumption 3(iii). No step used the invertibility of Y X, T or Xᵀ𝒫X.
+
+The controller of Corollary 1 (η-form) and its full-information form:
+
+    η̇ = Λη + Y B2 u − V x,   u = (U − 𝒦X)(Yx − η) + 𝒦x,        (Corollary 1)
+    ξ̇ = Λξ + Y B1 w,         u = Uξ + 𝒦(x − Xξ)                  (full information)
+
+and the non-optimal (49), ``ξ̇ = Λξ, u = Uξ + 𝒦(x − Xξ)``, of cost ``tr(B1ᵀ𝒫B1)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from .._arrays import frozen
+from ..analysis.transient import transient_cost
+from ..errors import VerificationError
+from ..linalg.riccati import care
+from ..plant import GeneralizedPlant
+from ..regulator import dual_regulator_residual
+from .common import check_types, resolve_xu
+from .result import DesignResult
+
+__all__ = [
+    "controller_49",
+    "design_state_feedback",
+    "full_information",
+    "full_information_plant",
+    "state_feedback_plant",
+]
+
+#: Relative agreement required between tr(B1ᵀ𝒫ₓB1) and the independent transient_cost.
+COST_RTOL = 1e-8
+
+
+def state_feedback_plant(plant: GeneralizedPlant) -> GeneralizedPlant:
+    """The plant with ``y = x``: ``C2 = I``, ``D2 = 0`` (for evaluating state feedback).
+
+    Examples
+    --------
+    >>> from patterngen.examples import double_integrator
+    >>> state_feedback_plant(double_integrator()[0]).C2.tolist()
+    [[1.0, 0.0], [0.0, 1.0]]
+    """
+    n = plant.n
+    return GeneralizedPlant(
+        A=plant.A,
+        B1=plant.B1,
+        B2=plant.B2,
+        C1=plant.C1,
+        D1=plant.D1,
+        C2=np.eye(n),
+        D2=np.zeros((n, plant.n_w)),
+        Cp=plant.Cp,
+        Dp=plant.Dp,
+    )
+
+
+def full_information_plant(plant: GeneralizedPlant) -> GeneralizedPlant:
+    """The plant with ``y = col(x, w)``, on which :func:`full_information` is evaluated."""
+    n, nw = plant.n, plant.n_w
+    return GeneralizedPlant(
+        A=plant.A,
+        B1=plant.B1,
+        B2=plant.B2,
+        C1=plant.C1,
+        D1=plant.D1,
+        C2=np.vstack([np.eye(n), np.zeros((nw, n))]),
+        D2=np.vstack([np.zeros((n, nw)), np.eye(nw)]),
+        Cp=plant.Cp,
+        Dp=plant.Dp,
+    )
+
+
+def design_state_feedback(
+    plant,
+    pattern,
+    X=None,
+    U=None,
+    *,
+    verify: str = "structure",
+    riccati_backend: str = "scipy",
+) -> DesignResult:
+    """Corollary 1: the optimal state feedback; see :func:`patterngen.design`.
+
+    The result is always verified by :func:`~patterngen.transient_cost` on
+    :func:`state_feedback_plant` (``verification == "full"``). Its controller is a
+    ``StateSpace`` from x (inputs ``x[i]``) to u with states ``eta[j]``. ``P``, ``K`` are
+    𝒫, 𝒦 of (47); ``Q`` and ``F`` are None (there is no filter); ``Vtilde`` is zero (no
+    output injection: the generator is driven by ``−V x + Y B2 u``); ``W = Y B1``.
+    ``details`` holds ``cost_49 = tr(B1ᵀ𝒫B1)``, the cost of (49), and ``cost_reduction``,
+    ``cost_49 − γ*``.
+
+    Examples
+    --------
+    >>> import patterngen as pg
+    >>> from patterngen.examples import double_integrator
+    >>> plant, pattern, X, U = double_integrator()
+    >>> res = pg.design(plant, pattern, X=X, U=U, method="state-feedback")
+    >>> round(res.cost, 9), round(res.details["cost_49"], 9)  # 1/√2, and √2 for (49)
+    (0.707106781, 1.414213562)
+    """
+    check_types(plant, pattern)
+    if verify not in ("structure", "full"):
+        raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
+    X, U, reg = resolve_xu(plant, pattern, X, U)
+    sf = state_feedback_plant(plant)
+    report = sf.assumptions(X)
+    for check in report.checks:  # what y = x needs; C2, D2 of the plant are not used
+        if check.matrix in ("(A, B2)", "(C1, A)", "D1", "(A, [B2, −X])"):
+            check.raise_if_failed()
+    A, B1, B2, C1, D1, Lam = plant.A, plant.B1, plant.B2, sf.C1, sf.D1, pattern.Lam
+    lqr = care(A, B2, C1.T @ C1, backend=riccati_backend, name="Riccati equation (47) for 𝒫")
+    P, K = lqr.P, lqr.K  # 𝒦 = −B2ᵀ𝒫
+    Y, Px = optimal_Y(P, X)
+    V = Lam @ Y - Y @ A  # Corollary 1: V := ΛY − YA, i.e. (25) with C2 = I
+    cost = float(np.sum(B1 * (Px @ B1)))  # γ* = tr(B1ᵀ𝒫ₓB1) ≥ 0 (𝒫ₓ ⪰ 0 by construction)
+    cost_49 = float(np.sum(B1 * (P @ B1)))  # (49): tr(B1ᵀ𝒫B1)
+    controller = _eta_controller(plant, pattern, X, U, Y, V, K)
+    tc = transient_cost(sf, pattern, controller, X=X)
+    if tc.cost is None or not np.isfinite(tc.cost):
+        raise VerificationError(f"Corollary 1 controller failed the independent check: {tc.reason}")
+    scale = max(cost_49, np.finfo(float).tiny)
+    gap = abs(tc.cost - cost) / scale
+    if gap > COST_RTOL:
+        raise VerificationError(
+            f"Corollary 1 cost tr(B1ᵀ𝒫ₓB1) = {cost:.10g} disagrees with the independent "
+            f"transient_cost {tc.cost:.10g} (relative {gap:.1e}); the design was not returned"
+        )
+    residuals = {
+        "riccati_P": lqr.residual,
+        **reg,
+        "dual_regulator": dual_regulator_residual(A, np.eye(plant.n), Lam, Y, V),
+        "cost_independent": gap,
+    }
+    adm = tc.admissibility
+    return DesignResult(
+        plant=plant,
+        pattern=pattern,
+        method="state-feedback",
+        cost=cost,
+        X=frozen(X),
+        U=frozen(U),
+        Y=frozen(Y),
+        V=frozen(V),
+        Vtilde=frozen(np.zeros((pattern.r, plant.n))),
+        W=frozen(Y @ B1),  # ρ_o = Y B1 w_o (Corollary 1)
+        Z=frozen(C1 @ X + D1 @ U),  # (12)
+        P=P,
+        Q=None,
+        K=K,
+        F=None,
+        controller=controller,
+        closed_loop_poles=frozen(
+            np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
+        ),
+        Y_cl=frozen(adm.Y_cl),
+        residuals=residuals,
+        verification="full",
+        details={"cost_49": cost_49, "cost_reduction": cost_49 - cost},
+    )
+
+
+def optimal_Y(P, X):
+    """``Y = (Xᵀ𝒫X)⁺Xᵀ𝒫`` and ``𝒫ₓ = 𝒫 − 𝒫X(Xᵀ𝒫X)⁺Xᵀ𝒫``, rank-safe (module docstring).
+
+    Computed as ``Y = M⁺Lᵀ`` with ``𝒫 = LLᵀ``, ``M = LᵀX``, never forming ``(Xᵀ𝒫X)⁻¹``.
+
+    Examples
+    --------
+    A zero column of X gives a zero row of Y:
+
+    >>> Y, Px = optimal_Y(np.diag([2.0, 1.0]), np.array([[1.0, 0.0], [0.0, 0.0]]))
+    >>> Y.round(12).tolist(), Px.round(12).tolist()
+    ([[1.0, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]])
+    """
+    w, E = np.linalg.eigh((P + P.T) / 2)
+    w = np.clip(w, 0.0, None)
+    L = E * np.sqrt(w)[None, :]  # 𝒫 = L Lᵀ (𝒫 ⪰ 0 may be singular)
+    M = L.T @ X
+    Mp = sla.pinv(M, rtol=1e-12)
+    Y = Mp @ L.T
+    R = (np.eye(M.shape[0]) - M @ Mp) @ L.T  # (I − MM⁺) is an orthogonal projector
+    return Y, R.T @ R  # 𝒫ₓ = L(I − MM⁺)Lᵀ = Rᵀ R ⪰ 0
+
+
+def _eta_controller(plant, pattern, X, U, Y, V, K):
+    """Corollary 1's controller from x to u, states η (u substituted into η̇)."""
+    import control
+
+    N = U - K @ X  # U − 𝒦X
+    Dk = N @ Y + K  # u = (U − 𝒦X)(Yx − η) + 𝒦x
+    Ck = -N
+    Ak = pattern.Lam - Y @ plant.B2 @ N  # η̇ = Λη + Y B2 u − V x
+    Bk = Y @ plant.B2 @ Dk - V
+    return control.ss(
+        Ak,
+        Bk,
+        Ck,
+        Dk,
+        inputs=[f"x[{i}]" for i in range(plant.n)],
+        outputs=[f"u[{k}]" for k in range(plant.n_u)],
+        states=[f"eta[{j}]" for j in range(pattern.r)],
+        name="state_feedback_corollary_1",
+    )
+
+
+def full_information(result: DesignResult):
+    """The full-information form of Corollary 1: ``ξ̇ = Λξ + Y B1 w``, ``u = Uξ + 𝒦(x − Xξ)``.
+
+    A ``StateSpace`` from ``col(x, w)`` (inputs ``x[i]``, ``w[k]``) to u with states
+    ``xi[j]``; evaluate it on :func:`full_information_plant`.
+
+    Examples
+    --------
+    >>> import patterngen as pg
+    >>> from patterngen.examples import double_integrator
+    >>> plant, pattern, X, U = double_integrator()
+    >>> res = pg.design(plant, pattern, X=X, U=U, method="state-feedback")
+    >>> tc = pg.transient_cost(full_information_plant(plant), pattern, full_information(res))
+    >>> bool(abs(tc.cost - res.cost) < 1e-9)
+    True
+    """
+    import control
+
+    if result.K is None or result.method != "state-feedback":
+        raise ValueError("full_information() needs the result of method='state-feedback'")
+    plant, pattern = result.plant, result.pattern
+    n, nw = plant.n, plant.n_w
+    K, X, U, Y = result.K, result.X, result.U, result.Y
+    return control.ss(
+        pattern.Lam,
+        np.hstack([np.zeros((pattern.r, n)), Y @ plant.B1]),
+        U - K @ X,
+        np.hstack([K, np.zeros((plant.n_u, nw))]),
+        inputs=[f"x[{i}]" for i in range(n)] + [f"w[{k}]" for k in range(nw)],
+        outputs=[f"u[{k}]" for k in range(plant.n_u)],
+        states=[f"xi[{j}]" for j in range(pattern.r)],
+        name="full_information_corollary_1",
+    )
+
+
+def controller_49(plant, pattern, X, U, K):
+    """The non-optimal state feedback (49), ``ξ̇ = Λξ``, ``u = Uξ + 𝒦(x − Xξ)``, from x to u.
+
+    Its transient cost is ``tr(B1ᵀ𝒫B1)`` (Section IV-B): the Λ-modes are not excited.
+    """
+    import control
+
+    return control.ss(
+        pattern.Lam,
+        np.zeros((pattern.r, plant.n)),
+        U - K @ X,
+        K,
+        inputs=[f"x[{i}]" for i in range(plant.n)],
+        outputs=[f"u[{k}]" for k in range(plant.n_u)],
+        states=[f"xi[{j}]" for j in range(pattern.r)],
+        name="state_feedback_49",
+    )
