@@ -12,7 +12,7 @@ from .analysis import (
     closed_loop,
     transient_cost,
 )
-from .design import DesignResult, design, varrho
+from .design import DesignResult, baseline, design, varrho
 from .errors import (
     AssumptionError,
     DetectabilityError,
@@ -61,6 +61,7 @@ __all__ = [
     "TargetPattern",
     "TransientCost",
     "VerificationError",
+    "baseline",
     "check_admissible",
     "closed_loop",
     "combine",

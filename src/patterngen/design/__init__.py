@@ -1,13 +1,17 @@
-"""Design routes: Theorem 2 (``riccati``), Theorem 1 (``lmi``); routes register in ``_ROUTES``."""
+"""Design routes (Theorem 2, Theorem 1, Corollary 1) and the baselines of Sections IV-B, V-C.
+
+Routes register in ``_ROUTES``; :func:`baseline` builds the non-optimal comparisons.
+"""
 
 from __future__ import annotations
 
+from .baselines import baseline
 from .lmi import design_lmi
 from .result import DesignResult
 from .riccati import design_riccati, varrho
 from .state_feedback import design_state_feedback
 
-__all__ = ["METHODS", "DesignResult", "design", "varrho"]
+__all__ = ["METHODS", "DesignResult", "baseline", "design", "varrho"]
 
 #: method name → route ``f(plant, pattern, X, U, *, verify, **options) -> DesignResult``.
 _ROUTES = {

@@ -1,0 +1,160 @@
+"""Baselines the paper compares the optimal controller with: (48) with other (Y, V).
+
+Ludeke & Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Sections IV-B and V-C.
+
+Both are the controller (48) (Kalman filter, LQR and pattern generator,
+:func:`~patterngen.design.controller.controller_48`) with a non-optimal solution (Y, V) of
+the dual regulator equation (25), so they are admissible and their cost is ϱ(Y, V)
+(Appendix D), which we check against the independent :func:`~patterngen.transient_cost`:
+
+* ``kind="regulator"``: (Y, V) = (0, 0), Section V-C. The pattern generator receives no
+  feedback: the classical output regulator (LQR + Kalman filter tracking an exosystem).
+* ``kind="separation"``: the separation principle of Section IV-B, the Kalman filter added
+  to the optimal state feedback of Corollary 1. With ``ξ := Y x̂ − η`` it is (48) with
+
+      Y(A + 𝓕C2) − ΛY = Y_o 𝓕 C2,   V = (Y − Y_o)𝓕,   Y_o = (Xᵀ𝒫X)⁺Xᵀ𝒫,
+
+  i.e. the generator gain ``Ṽ = Y𝓕 − V = Y_o𝓕`` and Y from ``Y(A + 𝓕C2) − ΛY = ṼC2``
+  (SPEC-NOTES §3, correct when spec(A) ∩ spec(Λ) ≠ ∅). Y_o is the rank-safe pseudo-inverse
+  form of :func:`~patterngen.design.state_feedback.optimal_Y`. The paper's point: this is
+  not optimal in general, so the separation principle fails.
+
+Both need Assumption 3, like Theorem 2.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._arrays import frozen
+from ..analysis.transient import transient_cost
+from ..errors import VerificationError
+from ..linalg.riccati import care
+from ..linalg.sylvester import PatternSylvester
+from ..regulator import dual_regulator_residual
+from .common import check_types, resolve_xu
+from .controller import controller_48
+from .result import DesignResult
+from .riccati import varrho
+from .state_feedback import optimal_Y
+
+__all__ = ["KINDS", "baseline"]
+
+#: The baselines: name → section of the paper.
+KINDS = {"regulator": "Section V-C", "separation": "Section IV-B"}
+#: Agreement required between ϱ(Y, V) (Appendix D) and the independent transient_cost.
+#: Looser than Theorem 2's 1e-7: the separation baseline's Y can be large (|Y| ~ 3e5 with
+#: cond(XᵀPX) ~ 1e6 on random plants), and its closed loop is then worse conditioned.
+COST_RTOL = 1e-6
+
+
+def baseline(
+    plant, pattern, X=None, U=None, *, kind: str = "regulator", verify: str = "structure"
+) -> DesignResult:
+    """A baseline controller of the form (48): ``kind`` is ``"regulator"`` or ``"separation"``.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        Must satisfy Assumption 3.
+    pattern : TargetPattern
+    X, U : (n, r), (n_u, r) array_like, optional
+        As in :func:`patterngen.design`.
+    kind : {"regulator", "separation"}
+        ``"regulator"``: (Y, V) = (0, 0) (Section V-C); ``"separation"``: the Kalman filter
+        added to Corollary 1's state feedback (Section IV-B).
+    verify : {"structure", "full"}
+        Accepted for symmetry with :func:`patterngen.design`; a baseline is always
+        evaluated by :func:`~patterngen.transient_cost` and cross-checked with ϱ(Y, V),
+        so ``result.verification`` is ``"full"``.
+
+    Returns
+    -------
+    DesignResult
+        With ``method == kind``; ``cost`` is the baseline's transient cost (not optimal);
+        ``details`` holds ``cost_varrho`` and ``cost_dual`` (both forms of ϱ(Y, V)) and
+        ``cost_h2`` (ϱ(0, 0)). Sign conventions as for Theorem 2.
+
+    Raises
+    ------
+    AssumptionError
+        If Assumption 2 or 3 fails.
+    VerificationError
+        If ϱ(Y, V) and transient_cost disagree or the controller is not admissible.
+
+    Examples
+    --------
+    >>> import patterngen as pg
+    >>> from patterngen.examples import double_integrator
+    >>> plant, pattern, X, U = double_integrator()
+    >>> opt = pg.design(plant, pattern, X=X, U=U)
+    >>> reg = pg.baseline(plant, pattern, X=X, U=U, kind="regulator")
+    >>> bool(reg.cost > opt.cost), reg.method
+    (True, 'regulator')
+    """
+    check_types(plant, pattern)
+    if kind not in KINDS:
+        raise ValueError(f"unknown baseline kind {kind!r}; choose one of {tuple(KINDS)}")
+    if verify not in ("structure", "full"):
+        raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
+    plant.assumptions().require("3", "2(ii)")
+    A, B1, B2, C1, C2, Lam = plant.A, plant.B1, plant.B2, plant.C1, plant.C2, pattern.Lam
+    lqr = care(A, B2, C1.T @ C1, name="Riccati equation (47) for 𝒫")
+    kal = care(A.T, C2.T, B1 @ B1.T, name="Riccati equation (47) for 𝒬")
+    P, K, Q, F = lqr.P, lqr.K, kal.P, kal.K.T  # 𝒦 = −B2ᵀ𝒫, 𝓕 = −𝒬C2ᵀ
+    X, U, reg = resolve_xu(plant, pattern, X, U, K=K)
+    plant.assumptions(X).require("2(i)")
+    if kind == "regulator":
+        Y, V = np.zeros((pattern.r, plant.n)), np.zeros((pattern.r, plant.n_y))  # Section V-C
+    else:
+        Yo, _ = optimal_Y(P, X)  # Y_o = (Xᵀ𝒫X)⁺Xᵀ𝒫
+        Vt = Yo @ F  # Ṽ = Y𝓕 − V = Y_o𝓕
+        Y = PatternSylvester((A + F @ C2).T, Lam.T).solve(C2.T @ Vt.T).T  # Section IV-B
+        V = (Y - Yo) @ F  # Section IV-B
+    Vtilde = Y @ F - V
+    controller = controller_48(plant, pattern, X, U, K, F, Vtilde, name=f"baseline_{kind}")
+    primal, dual = varrho(plant, X, U, Y, V, P, Q)  # ϱ(Y, V): the cost of (48), Appendix D
+    tc = transient_cost(plant, pattern, controller, X=X)
+    if tc.cost is None or not np.isfinite(tc.cost):
+        raise VerificationError(f"the {kind} baseline failed transient_cost: {tc.reason}")
+    h2 = float(np.sum(B1 * (P @ B1)) + np.sum(K * (K @ Q)))  # ϱ(0, 0)
+    scale = max(h2, abs(primal), np.finfo(float).tiny)
+    gap = max(abs(tc.cost - primal), abs(primal - dual)) / scale
+    if gap > COST_RTOL:
+        raise VerificationError(
+            f"the {kind} baseline's cost ϱ(Y, V) = {primal:.10g} (dual {dual:.10g}) "
+            f"disagrees with transient_cost {tc.cost:.10g} (relative {gap:.1e})"
+        )
+    residuals = {
+        "riccati_P": lqr.residual,
+        "riccati_Q": kal.residual,
+        **reg,
+        "dual_regulator": dual_regulator_residual(A, C2, Lam, Y, V),
+        "cost_independent": gap,
+    }
+    adm = tc.admissibility
+    return DesignResult(
+        plant=plant,
+        pattern=pattern,
+        method=kind,
+        cost=float(tc.cost),
+        X=frozen(X),
+        U=frozen(U),
+        Y=frozen(Y),
+        V=frozen(V),
+        Vtilde=frozen(Vtilde),
+        W=frozen(tc.W),
+        Z=frozen(tc.Z),
+        P=P,
+        Q=Q,
+        K=K,
+        F=frozen(F),
+        controller=controller,
+        closed_loop_poles=frozen(
+            np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
+        ),
+        Y_cl=frozen(adm.Y_cl),
+        residuals=residuals,
+        verification="full",
+        details={"cost_varrho": primal, "cost_dual": dual, "cost_h2": h2},
+    )
