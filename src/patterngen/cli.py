@@ -1,6 +1,7 @@
 """The ``patterngen`` command line: the only module that reads files or prints.
 
-    patterngen design SPEC [--method riccati] [--verify structure|full] [--json]
+    patterngen design SPEC [--method riccati|lmi|state-feedback] [--verify structure|full] [--json]
+    patterngen design SPEC --baseline regulator|separation [--json]
     patterngen cost SPEC --controller CTRL.json [--json]
     patterngen check SPEC
     patterngen demo [double-integrator]
@@ -23,7 +24,8 @@ import numpy as np
 
 from . import __version__
 from .analysis import transient_cost
-from .design import METHODS, DesignResult, design
+from .design import METHODS, DesignResult, baseline, design
+from .design.baselines import KINDS as BASELINES
 from .errors import DimensionError, PatterngenError
 from .pattern import TargetPattern
 from .plant import GeneralizedPlant
@@ -120,8 +122,16 @@ def result_to_json(res: DesignResult) -> dict:
 
 
 def _cmd_design(args) -> int:
+    if args.baseline is not None and args.method != "riccati":
+        raise _UsageError(
+            f"--baseline {args.baseline} cannot be combined with --method {args.method}: "
+            "a baseline is a fixed (non-optimal) controller of the form (48)"
+        )
     plant, pattern, X, U = load_spec(args.spec)
-    res = design(plant, pattern, X=X, U=U, method=args.method, verify=args.verify)
+    if args.baseline is not None:
+        res = baseline(plant, pattern, X=X, U=U, kind=args.baseline, verify=args.verify)
+    else:
+        res = design(plant, pattern, X=X, U=U, method=args.method, verify=args.verify)
     if args.json:
         print(json.dumps(result_to_json(res)))
     else:
@@ -183,6 +193,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="JSON or TOML file with A, B1, B2, C1, D1, C2, D2, Lam and either X, U or Cp, Dp, Pi",
     )
     d.add_argument("--method", default="riccati", choices=METHODS)
+    d.add_argument(
+        "--baseline",
+        choices=tuple(BASELINES),
+        help="instead of the optimal design, the classical regulator (Section V-C) or the "
+        "separation-principle controller (Section IV-B)",
+    )
     d.add_argument("--verify", default="structure", choices=("structure", "full"))
     d.add_argument("--json", action="store_true", help="print one JSON object")
     d.set_defaults(func=_cmd_design)

@@ -113,8 +113,15 @@ def design_lmi(
     ``Vtilde`` is −D_θ2, the gain from −y into ξ̇ of the returned realization, which at
     the optimum under Assumption 3 is the generator gain Y𝓕 − V of (48). ``details``
     holds ``lmi_objective`` (tr ℧), ``lmi_gap``, ``lmi_margin`` (the distance of the
-    returned point inside the LMI cones, in scaled units), ``lmi_attempts``,
-    ``lmi_seconds``, ``cond_T``, ``cond_R`` and, when it could be computed, ``cost_h2``.
+    returned point inside the LMI cones, in scaled units), ``lmi_solves`` (conic solves
+    made), ``lmi_iterations`` (of the returned one), ``lmi_seconds``, ``cond_T``,
+    ``cond_R`` and, when it could be computed, ``cost_h2`` (the standard H2 optimum).
+
+    Parameters
+    ----------
+    gap_rtol : float
+        Largest accepted ``lmi_gap``, the relative disagreement between the verified cost
+        of the reconstructed controller and the LMI objective tr(℧).
 
     Examples
     --------
@@ -162,7 +169,7 @@ def design_lmi(
             f"disagrees with the LMI objective tr(℧) = {best['objective']:.10g} (relative "
             f"{best['gap']:.1e} > {gap_rtol:.0e}); the design was not returned"
         )
-    return _result(plant, pattern, X, U, reg, best, seconds)
+    return _result(plant, pattern, X, U, reg, best, seconds, len(statuses))
 
 
 def _two_passes(cp, plant, pattern, X, U):
@@ -347,7 +354,7 @@ def _candidate(plant, pattern, X, U, d, scaling, sol) -> dict:
     return out
 
 
-def _result(plant, pattern, X, U, reg, best, seconds) -> DesignResult:
+def _result(plant, pattern, X, U, reg, best, seconds, solves) -> DesignResult:
     import control
 
     sol, phi, theta, tc = best["sol"], best["phi"], best["theta"], best["tc"]
@@ -381,7 +388,7 @@ def _result(plant, pattern, X, U, reg, best, seconds) -> DesignResult:
         "lmi_objective": best["objective"],
         "lmi_gap": best["gap"],
         "lmi_margin": sol["margin"],
-        "lmi_attempts": float(best["attempts"]),
+        "lmi_solves": float(solves),
         "lmi_iterations": float(sol["iterations"]),
         "lmi_seconds": seconds,
         "cond_T": phi.cond_T,

@@ -125,20 +125,35 @@ class DesignResult:
         spectral = self.closed_loop_poles
         transient = spectral[np.argsort(-spectral.real)][self.pattern.r :]
         lam = np.sort_complex(self.pattern.eigenvalues())
+        optimal = self.method not in ("regulator", "separation")  # the baselines are not
         lines = [
             f"patterngen design ({self.method}): n = {self.plant.n}, n_u = {self.plant.n_u}, "
             f"n_y = {self.plant.n_y}, n_w = {self.plant.n_w}, r = {self.pattern.r}",
-            f"  optimal transient cost  gamma* = {self.cost:.10g}",
+            f"  optimal transient cost  gamma* = {self.cost:.10g}"
+            if optimal
+            else f"  transient cost          gamma  = {self.cost:.10g}",
         ]
         lines += [f"  {k:22s} = {v:.10g}" for k, v in self.details.items()]
         lines += [
-            f"  controller states       {self.controller.nstates} (x̂: {self.plant.n}, "
-            f"ξ: {self.controller.nstates - self.plant.n})",
+            f"  controller states       {self.controller.nstates} "
+            f"({_state_groups(self.controller)})",
             f"  slowest transient pole  {_fmt(transient[0]) if transient.size else '-'}",
             f"  pattern poles           {', '.join(_fmt(z) for z in lam)}",
             f"  worst residual          {worst:.2e}  ({self.verification} verification)",
         ]
         return "\n".join(lines)
+
+
+_STATE_SYMBOLS = {"xhat": "x̂", "xi": "ξ", "eta": "η"}
+
+
+def _state_groups(controller) -> str:
+    """``"x̂: 4, ξ: 2"`` from state labels such as ``xhat[0]``, ``xi[1]``, ``q[0]``."""
+    counts: dict[str, int] = {}
+    for label in getattr(controller, "state_labels", []):
+        name = label.split("[")[0]
+        counts[name] = counts.get(name, 0) + 1
+    return ", ".join(f"{_STATE_SYMBOLS.get(k, k)}: {v}" for k, v in counts.items())
 
 
 def _fmt(z) -> str:
