@@ -377,3 +377,10 @@ def test_result_fields(double_integrator):
     # Appendix D: with Ỹ = Y the realization's generator gain is Ṽ = Y𝓕 − V of (48)
     ref = pg.design(plant, pattern, X=X, U=U)
     assert np.allclose(res.Vtilde, ref.Vtilde, rtol=1e-4, atol=1e-6)
+
+
+def test_solver_options_reach_clarabel(double_integrator):
+    res = pg.design(*double_integrator, method="lmi", solver_options={"max_threads": 1})
+    assert res.cost == pytest.approx(2 * np.sqrt(2), rel=1e-7)
+    with pytest.raises(ValueError, match="solver_options"):
+        pg.design(*double_integrator, method="lmi", solver_options={"no_such_setting": 1})

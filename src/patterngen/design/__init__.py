@@ -48,7 +48,8 @@ def design(
         Appendix D (both forms of ϱ). ``"full"`` also evaluates the returned controller
         with the independent :func:`patterngen.transient_cost`.
     **options
-        Route options, e.g. ``riccati_backend="scipy"``.
+        Route options: ``riccati_backend="scipy"`` (``"riccati"``, ``"state-feedback"``);
+        ``gap_rtol``, ``solver_options`` (``"lmi"``).
 
     Returns
     -------

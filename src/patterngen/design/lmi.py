@@ -15,8 +15,9 @@ Section V and on random plants; see ``tests/test_lmi.py`` and ``benchmarks/bench
    ``L = 0`` (as in Appendix D), so L is eliminated and the controller (46) is strictly proper.
 2. **(25) by parametrization.** (Y, V) ranges over an orthonormal basis of the solution set
    of (25) (:func:`~patterngen.solve_dual_regulator`, exact also when spec(A) ∩ spec(Λ) ≠ ∅,
-   SPEC-NOTES §3). Posed as an equality constraint instead, Clarabel failed outright
-   ("NumericalError" at iteration 1) on 6 of 74 small random plants.
+   SPEC-NOTES §3), less the directions that (45) does not see (:func:`_effective_basis`).
+   Posed as an equality constraint instead, Clarabel failed outright ("NumericalError" at
+   iteration 1) on 6 of 74 small random plants.
 3. **Preconditioning** by a change of coordinates that balances the predicted solution
    (:mod:`~patterngen.design.lmi_scaling`).
 4. **Strictness.** The optimum is on the boundary of the strict feasible set (Appendix D),
@@ -103,6 +104,7 @@ def design_lmi(
     *,
     verify: str = "structure",
     gap_rtol: float = GAP_RTOL,
+    solver_options: dict | None = None,
 ) -> DesignResult:
     """Theorem 1 design; see :func:`patterngen.design` for the parameters.
 
@@ -122,6 +124,10 @@ def design_lmi(
     gap_rtol : float
         Largest accepted ``lmi_gap``, the relative disagreement between the verified cost
         of the reconstructed controller and the LMI objective tr(℧).
+    solver_options : dict, optional
+        Extra Clarabel settings for every solve, e.g. ``{"max_threads": 1}`` (Clarabel's
+        own threads, which threadpoolctl does not limit) or ``{"time_limit": 60.0}``.
+        Tolerances given here override those of the two passes.
 
     Examples
     --------
@@ -145,7 +151,8 @@ def design_lmi(
     _require_full_rank(plant)
 
     t0 = time.perf_counter()
-    cands, statuses = _two_passes(cp, plant, pattern, X, U)
+    extra = dict(solver_options or {})
+    cands, statuses = _two_passes(cp, plant, pattern, X, U, extra)
     valid = [c for c in cands if c["gap"] is not None]
     within = [c for c in valid if c["gap"] <= gap_rtol]
     if within:  # every verified cost is attained: the lowest is the closest to γ*
@@ -172,7 +179,7 @@ def design_lmi(
     return _result(plant, pattern, X, U, reg, best, seconds, len(statuses))
 
 
-def _two_passes(cp, plant, pattern, X, U):
+def _two_passes(cp, plant, pattern, X, U, extra=None):
     """Pass 1 in the predicted scaling; pass 2 rebalanced from pass 1 (module docstring)."""
     statuses, cands = [], []
 
@@ -180,7 +187,7 @@ def _two_passes(cp, plant, pattern, X, U):
         sol = {}
         for tol, equilibrate in settings:  # the first "optimal" one ends the pass
             data = scaling.apply(plant, X, U)
-            new = _solve_theorem1(cp, data, pattern, tol, equilibrate)
+            new = _solve_theorem1(cp, data, pattern, tol, equilibrate, extra)
             statuses.append(new["status"])
             sol = new if "Q" in new or "Q" not in sol else sol
             if new["status"] == "optimal":
@@ -229,7 +236,7 @@ def _require_full_rank(plant: GeneralizedPlant) -> None:
             )
 
 
-def _solve_theorem1(cp, d, pattern, tol, equilibrate) -> dict:
+def _solve_theorem1(cp, d, pattern, tol, equilibrate, extra=None) -> dict:
     """Minimize tr(℧) subject to (45) and (25) in scaled coordinates ``d``."""
     A, B1, B2, C1, D1, C2, D2, X, U = d.A, d.B1, d.B2, d.C1, d.D1, d.C2, d.D2, d.X, d.U
     n, nu, ny, nw, nz, r = (
@@ -267,12 +274,15 @@ def _solve_theorem1(cp, d, pattern, tol, equilibrate) -> dict:
     prob = cp.Problem(cp.Minimize(cp.trace(Om)), [L1 << 0, L2 >> 0])  # (45), closed
     opts = dict(tol_feas=tol, tol_gap_abs=tol, tol_gap_rel=tol, max_iter=MAX_ITER)
     opts["equilibrate_enable"] = equilibrate
+    opts.update(extra or {})
     try:
         with warnings.catch_warnings():  # the status is checked below
             warnings.simplefilter("ignore", UserWarning)
             prob.solve(solver="CLARABEL", **opts)
     except cp.error.SolverError:
         return {"status": "solver_error"}
+    except TypeError as e:  # cvxpy's message for an unknown Clarabel setting
+        raise ValueError(f"solver_options: {e}") from e
     if Q.value is None or P.value is None or prob.value is None:
         return {"status": str(prob.status)}
     e1 = np.linalg.eigvalsh(L1.value)

@@ -36,15 +36,22 @@ class DesignResult:
     Y, V : ndarray
         The dual regulator solution (25).
     Vtilde : ndarray
-        The generator gain ``Ṽ = Y𝓕 − V`` of (48).
+        The generator gain ``Ṽ = Y𝓕 − V`` of (48). For ``"lmi"`` the gain −D_θ2 from y
+        into ξ̇ of its realization (equal to Ṽ at the optimum under Assumption 3); for
+        ``"state-feedback"`` zero (its generator is driven by x and u, not by an
+        output-injection term).
     W : (r, n_w) ndarray
         ``ρ_o = W w_o`` (31); ``W = Y B1 + V D2`` for (48).
     Z : (n_z, r) ndarray
         ``Z = C1 X + D1 U`` (12).
     P, Q, K, F : ndarray or None
-        𝒫, 𝒬, 𝒦, 𝓕 of (47), when the route computes them.
+        𝒫, 𝒬, 𝒦, 𝓕 of (47), when the route computes them. ``"lmi"`` returns in P and K
+        the LMI's 𝒫̄ = Q⁻¹ ⪰ 𝒫 and H Q⁻¹ of (46), and None for Q and F;
+        ``"state-feedback"`` returns None for Q and F.
     controller : control.StateSpace
-        The controller from y to u, with named states.
+        The controller from y to u (from x to u for ``"state-feedback"``), with named
+        states: ``xhat[i], xi[j]`` for (48), ``q[i], xi[j]`` for (10), ``eta[j]`` for
+        Corollary 1.
     closed_loop_poles : ndarray
         The closed-loop eigenvalues.
     Y_cl : (r, n + n_K) ndarray
