@@ -9,10 +9,12 @@ per-run ratios, and the relative agreement of the two verified costs. BLAS runs 
 thread (threadpoolctl) and so does Clarabel (``max_threads=1``), so the ratio compares
 algorithms, not thread counts.
 
-The plants: A = G/√n with G standard normal (spectral radius ≈ 1 for every n), n_u = n_y
-= 2, B1 and C1 of full rank n (so the Riccati solutions stay well conditioned as n grows),
-D1, D2 as Assumption 3 requires, and the oscillation pattern Λ = [[0, 1], [−1, 0]] with
-(X, U) a random solution of (9). ``run(max_n)`` returns the rows as dicts.
+The plants: a normal A (a random rotation of 2 × 2 blocks a ± bi, one unstable pair with
+a = 0.5, the other a in [−2, −0.2], b in [0.5, 3]), n_u = n_y = 2, B1 and C1 of full rank
+n, D1, D2 as Assumption 3 requires, and the oscillation pattern Λ = [[0, 1], [−1, 0]] with
+(X, U) a random solution of (9). With A = G/√n (G standard normal) instead, the H2 cost
+grew from 1e2 (n = 4) to 1e14 (n = 24) and Clarabel failed at n = 24: the benchmark would
+measure conditioning, not size. ``run(max_n)`` returns the rows as dicts.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import statistics
 import time
 
 import numpy as np
+import scipy.linalg as sla
 
 import patterngen as pg
 
@@ -39,7 +42,15 @@ def random_problem(n: int, seed: int):
     """(plant, pattern, X, U) as described in the module docstring."""
     rng = np.random.default_rng([seed, n])
     nu = ny = 2
-    A = rng.standard_normal((n, n)) / np.sqrt(n)
+    blocks = []  # a normal A = Oa blockdiag(...) Oaᵀ: one unstable pair, the rest stable
+    for k in range(n // 2):
+        a = 0.5 if k == 0 else -rng.uniform(0.2, 2.0)
+        b = rng.uniform(0.5, 3.0)
+        blocks.append(np.array([[a, b], [-b, a]]))
+    if n % 2:
+        blocks.append(np.array([[-rng.uniform(0.2, 2.0)]]))
+    Oa = np.linalg.qr(rng.standard_normal((n, n)))[0]
+    A = Oa @ sla.block_diag(*blocks) @ Oa.T
     B2 = rng.standard_normal((n, nu))
     C2 = rng.standard_normal((ny, n))
     Ow = np.linalg.qr(rng.standard_normal((n + ny, n + ny)))[0]
@@ -64,7 +75,23 @@ def bench_size(n: int, seed: int = 0) -> dict:
         t0 = time.perf_counter()
         ric = pg.design(plant, pattern, X=X, U=U, method="riccati")
         t1 = time.perf_counter()
-        lmi = pg.design(plant, pattern, X=X, U=U, method="lmi", solver_options=ONE_THREAD)
+        try:
+            lmi = pg.design(plant, pattern, X=X, U=U, method="lmi", solver_options=ONE_THREAD)
+        except pg.PatterngenError as e:  # reported, not hidden: the row says why
+            t2 = time.perf_counter()
+            return {
+                "n": n,
+                "runs": 1,
+                "riccati_s": t1 - t0,
+                "lmi_s": t2 - t1,
+                "ratio": (t2 - t1) / (t1 - t0),
+                "cost_riccati": ric.cost,
+                "cost_lmi": float("nan"),
+                "rel_cost_diff": float("nan"),
+                "lmi_gap": float("nan"),
+                "lmi_solves": 0,
+                "error": f"{type(e).__name__}: {e}",
+            }
         t2 = time.perf_counter()
         t_ric.append(t1 - t0)
         t_lmi.append(t2 - t1)
@@ -83,6 +110,7 @@ def bench_size(n: int, seed: int = 0) -> dict:
         "rel_cost_diff": abs(lmi.cost - ric.cost) / ric.cost,
         "lmi_gap": lmi.details["lmi_gap"],
         "lmi_solves": int(lmi.details["lmi_solves"]),
+        "error": "",
     }
 
 
@@ -114,7 +142,7 @@ def _format(row: dict) -> str:
     return (
         f"{row['n']:>3} {row['runs']:>4} {row['riccati_s']:>12.4f} {row['lmi_s']:>10.3f} "
         f"{row['ratio']:>12.0f} {row['rel_cost_diff']:>13.1e} {row['lmi_gap']:>9.1e} "
-        f"{row['lmi_solves']:>6}"
+        f"{row['lmi_solves']:>6}" + (f"  FAILED: {row['error']}" if row["error"] else "")
     )
 
 
