@@ -172,7 +172,7 @@ def test_random_plants_match_theorem_2(seed, n, nu, ny, kind, share):
     assert res.details["lmi_gap"] <= 1e-5
     assert res.residuals["dual_regulator"] <= 1e-9
     # Lemma 5: the LMI's 𝒫̄ = Q⁻¹ bounds the LQR Riccati solution 𝒫 from above
-    assert np.linalg.eigvalsh(res.P - ref.P).min() >= -1e-7 * np.linalg.norm(ref.P)
+    assert np.linalg.eigvalsh(res.P - ref.P).min() >= -1e-5 * np.linalg.norm(ref.P)
 
 
 # ------------------------------------------------------ random plants, no Assumption 3

@@ -44,13 +44,20 @@ Section V and on random plants; see ``tests/test_lmi.py`` and ``benchmarks/bench
    with the LMI objective, ``lmi_gap = |γ − tr ℧| / tr ℧ ≤ gap_rtol``. ``result.cost`` is
    the verified γ.
 
-**Accuracy** (against Theorem 2 where it applies): cart–pendulum, all six patterns of
-Table I, verified cost within 1e-8 relative of Theorem 2; random plants with n ≤ 6
-(well-conditioned draws), median 1e-9, worst observed 2e-6 on the passing ones. It
-degrades with n and with the conditioning of the Riccati solutions (n = 16: ~1e-6; a
-plant with cond 𝒫 ≈ 1e7: Clarabel reports "optimal" 2e-3 above the optimum, which no
-check inside this route can detect, because the LMI objective is then not a tight
-bound). Use Theorem 2 when Assumption 3 holds.
+**Accuracy**, the relative error of the verified cost (measured; the tests assert less):
+
+* against Theorem 2 on the cart–pendulum, all six patterns of Table I: ≤ 2e-8;
+* against Theorem 2 on 74 random plants with n ≤ 6 (tests/conftest's generator, draws
+  with γ* ≈ 0 or cond(I − XY) > 1e6 excluded): median 2e-11, 90th percentile 8e-10,
+  worst 4e-8, except one draw with cond 𝒫 ≈ 1e7 whose cost is 1.4e-3 too high. That
+  error is **not detected**: Clarabel reports "optimal" at a point 1e-3 above the
+  optimum, and the controller reconstructed there agrees with that objective;
+* plants without Assumption 3, against the cross-term Riccati optimum of (37) at the
+  LMI's (Y, V): ≤ 1e-9 typically, up to 1e-5 on badly conditioned draws (costs ~1e8);
+* the benchmark's well-conditioned plants, n = 4 … 24: ≤ 3e-10.
+
+Clarabel's time grows like n⁶ (0.1 s at n = 4, 3 s at 12, 14 s at 16, 160 s at 24, one
+thread; ``benchmarks/bench_lmi.py``). Use Theorem 2 when Assumption 3 holds.
 """
 
 from __future__ import annotations
