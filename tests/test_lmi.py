@@ -271,6 +271,9 @@ def test_local_perturbations_of_theta_do_not_lower_the_cost():
         for M in (res.controller.A, res.controller.B, res.controller.C, res.controller.D)
     )
     theta = (Ak[:n, :n], Bk[:n], Ck[:, :n], Dk, Ak[n:, :n], Bk[n:])  # invert (10)
+    rebuilt = controller_10(theta, plant.C2, pattern.Lam, X, U)
+    for M, M0 in zip(rebuilt, (Ak, Bk, Ck, Dk), strict=True):  # the controller is of form (10)
+        assert np.allclose(M, M0, rtol=1e-10, atol=1e-10 * np.abs(M0).max(initial=1.0))
     rng = np.random.default_rng(0)
     for eps in (1e-4, 1e-3, 1e-2):
         for _ in range(4):

@@ -236,8 +236,8 @@ def _require_full_rank(plant: GeneralizedPlant) -> None:
         if rank < want:
             raise RankDeficiencyError(
                 f"Theorem 1 needs matrix {name} of full {what} rank {want}, but rank({name}) = "
-                f"{rank}: then D1 L D2 = 0 in (45) does not force L = 0 and the H2 cost of "
-                "the direct feed-through is not penalized (singular problem)",
+                f"{rank}: then D1 L D2 = 0 in (45) does not force L = 0 (a singular H2 "
+                "problem: a control direction unpenalized in z, or a noise-free measurement)",
                 assumption="Theorem 1",
                 matrix=name,
             )
