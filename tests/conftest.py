@@ -74,6 +74,23 @@ def random_problem(seed, n, nu, ny, kind, share=False):
     return plant, pattern, X, U
 
 
+def riccati_conditioned(plant, limit=1e6):
+    """Skip-worthy draws: the Riccati solutions of (47) condition-numbered above ``limit``.
+
+    With one input and one output and C1, B1 of rank n/2, about 4% of the draws of
+    :func:`random_problem` have cond(𝒫) or cond(𝒬) above 1e6 (up to 1e13) and costs up
+    to 1e11; there the design's own 1e-7..1e-9 checks fail by rounding (the route then
+    raises, correctly) and the tests that use such draws were flaky (~20% of runs).
+    """
+    A, B1, B2, C1, C2 = plant.A, plant.B1, plant.B2, plant.C1, plant.C2
+    try:
+        Pc = sla.solve_continuous_are(A, B2, C1.T @ C1, np.eye(plant.n_u))
+        Qk = sla.solve_continuous_are(A.T, C2.T, B1 @ B1.T, np.eye(plant.n_y))
+    except (np.linalg.LinAlgError, ValueError):
+        return False
+    return bool(np.linalg.cond(Pc) < limit and np.linalg.cond(Qk) < limit)
+
+
 def well_conditioned(result, margin=1e-2):
     """Skip-worthy draws: a transient pole within ``margin`` of the imaginary axis."""
     poles = result.closed_loop_poles

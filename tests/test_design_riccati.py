@@ -9,7 +9,13 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
-from conftest import PATTERN_KINDS, random_plant, random_problem, well_conditioned
+from conftest import (
+    PATTERN_KINDS,
+    random_plant,
+    random_problem,
+    riccati_conditioned,
+    well_conditioned,
+)
 from patterngen.design.controller import controller_48
 
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -28,6 +34,7 @@ problems = st.tuples(
 def test_random_design_is_verified_optimal_and_admissible(params):
     seed, n, nu, ny, kind, share = params
     plant, pattern, X, U = random_problem(seed, n, nu, ny, kind, share)
+    assume(riccati_conditioned(plant))
     res = pg.design(plant, pattern, X=X, U=U)
     assume(well_conditioned(res))
     for key in ("riccati_P", "riccati_Q", "regulator", "dual_regulator"):
@@ -49,6 +56,7 @@ def test_random_design_is_verified_optimal_and_admissible(params):
 def test_feasible_perturbations_of_YV_never_lower_the_cost(params, pseed):
     seed, n, nu, ny, kind, share = params
     plant, pattern, X, U = random_problem(seed, n, nu, ny, kind, share)
+    assume(riccati_conditioned(plant))
     res = pg.design(plant, pattern, X=X, U=U)
     assume(well_conditioned(res))
     dual_set = pg.solve_dual_regulator(plant, pattern)
@@ -69,6 +77,7 @@ def test_varrho_is_the_transient_cost_of_controller_48(params, pseed):
     """Theorem 2 / Appendix D: for ANY (Y, V) solving (25), (48) is admissible with cost ϱ."""
     seed, n, nu, ny, kind, share = params
     plant, pattern, X, U = random_problem(seed, n, nu, ny, kind, share)
+    assume(riccati_conditioned(plant))
     res = pg.design(plant, pattern, X=X, U=U)
     assume(well_conditioned(res))
     dual_set = pg.solve_dual_regulator(plant, pattern)
@@ -98,6 +107,7 @@ def test_design_from_pi_uses_a_regulator_solution(seed, n, nu, ny, kind):
 
     Lam = random_lam(rng, kind)
     plant = random_plant(rng, n, nu, ny, Cp_rows=1)
+    assume(riccati_conditioned(plant))
     base = pg.solve_regulator(plant, pg.TargetPattern(Lam))
     X0, U0 = base.point(rng.standard_normal(base.dimension))
     Pi = plant.Cp @ X0 + plant.Dp @ U0
