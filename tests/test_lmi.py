@@ -48,7 +48,7 @@ def lmi_settings(n):
     )
 
 
-SETTINGS = lmi_settings(12)
+SETTINGS = lmi_settings(25)
 KINDS = ("oscillation", "constant", "jordan", "mixture")
 
 
@@ -181,7 +181,7 @@ def _coordinates(dual_set, Y, V):
     return np.tensordot(dual_set.Y_basis, Y, 2) + np.tensordot(dual_set.V_basis, V, 2)
 
 
-@lmi_settings(8)
+@lmi_settings(15)
 @given(
     st.integers(0, 2**31 - 1),
     st.integers(2, 4),
@@ -240,7 +240,7 @@ def _observer_theta(plant, pattern, X, rng):
     )
 
 
-@lmi_settings(6)
+@lmi_settings(10)
 @given(
     st.integers(0, 2**31 - 1),
     st.integers(2, 4),
