@@ -49,7 +49,7 @@ def kalman_plus_corollary_1(plant, pattern, X, U, K, F, P):
 def test_baselines_are_admissible_and_never_beat_theorem_2(seed, n, nu, ny, kind, share):
     plant, pattern, X, U = random_problem(seed, n, nu, ny, kind, share)
     opt = pg.design(plant, pattern, X=X, U=U)
-    assume(well_conditioned(opt))
+    assume(well_conditioned(opt, margin=0.05))  # incl. the Kalman poles eig(A + 𝓕C2)
     # a huge Y_o (X nearly singular) makes the separation loop too ill-conditioned for a
     # 1e-6 agreement of ϱ and transient_cost; the baseline then raises VerificationError
     assume(np.abs(optimal_Y(opt.P, X)[0]).max() < 1e3)
@@ -79,10 +79,11 @@ def test_separation_is_the_kalman_filter_plus_corollary_1(seed, n, nu, kind):
     """Section IV-B: with ξ := Y x̂ − η the two are one controller, of one cost."""
     plant, pattern, X, U = random_problem(seed, n, nu, 1, kind)
     opt = pg.design(plant, pattern, X=X, U=U)
+    # Kalman poles near eig(Λ) make the separation Y (from a Sylvester equation) huge
+    assume(well_conditioned(opt, margin=0.05))
     assume(np.abs(optimal_Y(opt.P, X)[0]).max() < 1e3)
     assume(np.linalg.cond(opt.P) < 1e6 and np.linalg.cond(opt.Q) < 1e6)
     sep = baseline(plant, pattern, X=X, U=U, kind="separation")
-    assume(well_conditioned(sep))
     literal = kalman_plus_corollary_1(plant, pattern, X, U, sep.K, sep.F, sep.P)
     tc = pg.transient_cost(plant, pattern, literal, X=X)
     assert tc.admissible, tc.reason
