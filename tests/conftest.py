@@ -6,6 +6,8 @@ failing example is reproducible from the seed that hypothesis prints.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -89,6 +91,27 @@ def riccati_conditioned(plant, limit=1e6):
     except (np.linalg.LinAlgError, ValueError):
         return False
     return bool(np.linalg.cond(Pc) < limit and np.linalg.cond(Qk) < limit)
+
+
+def design_or_reject(*args, **kwargs):
+    """``pg.design``, with the draws the library itself flags as fragile rejected.
+
+    A design whose optimal generator gain is huge (r ≥ n: Λ absorbs every plant mode) is
+    checked by transient_cost inside the design; it then either raises VerificationError
+    naming the gain or passes with a ConditioningWarning (tests/test_design_riccati.py
+    tests that behaviour). Property tests that need 1e-7 agreement skip such draws.
+    """
+    from hypothesis import assume
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", pg.errors.ConditioningWarning)
+        try:
+            return pg.design(*args, **kwargs)
+        except pg.errors.ConditioningWarning:
+            assume(False)
+        except pg.VerificationError as e:
+            assume("generator gain" not in str(e))
+            raise
 
 
 def well_conditioned(result, margin=1e-2):

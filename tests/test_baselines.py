@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
-from conftest import PATTERN_KINDS, random_problem, well_conditioned
+from conftest import PATTERN_KINDS, design_or_reject, random_problem, well_conditioned
 from patterngen.design import baseline
 from patterngen.design.state_feedback import optimal_Y
 from patterngen.systems import cart_pendulum as cp
@@ -48,7 +48,7 @@ def kalman_plus_corollary_1(plant, pattern, X, U, K, F, P):
 )
 def test_baselines_are_admissible_and_never_beat_theorem_2(seed, n, nu, ny, kind, share):
     plant, pattern, X, U = random_problem(seed, n, nu, ny, kind, share)
-    opt = pg.design(plant, pattern, X=X, U=U)
+    opt = design_or_reject(plant, pattern, X=X, U=U)
     assume(well_conditioned(opt, margin=0.05))  # incl. the Kalman poles eig(A + 𝓕C2)
     # a huge Y_o (X nearly singular) makes the separation loop too ill-conditioned for a
     # 1e-6 agreement of ϱ and transient_cost; the baseline then raises VerificationError
@@ -78,7 +78,7 @@ def test_baselines_are_admissible_and_never_beat_theorem_2(seed, n, nu, ny, kind
 def test_separation_is_the_kalman_filter_plus_corollary_1(seed, n, nu, kind):
     """Section IV-B: with ξ := Y x̂ − η the two are one controller, of one cost."""
     plant, pattern, X, U = random_problem(seed, n, nu, 1, kind)
-    opt = pg.design(plant, pattern, X=X, U=U)
+    opt = design_or_reject(plant, pattern, X=X, U=U)
     # Kalman poles near eig(Λ) make the separation Y (from a Sylvester equation) huge
     assume(well_conditioned(opt, margin=0.05))
     assume(np.abs(optimal_Y(opt.P, X)[0]).max() < 1e3)
@@ -98,7 +98,7 @@ def test_separation_principle_fails_on_the_cart_pendulum():
     is strictly worse than Theorem 2 (measured: 31 % more cost)."""
     plant, pattern = cp.linear_plant(), cp.pattern()
     X, U = cp.regulator_solution("vi")
-    opt = pg.design(plant, pattern, X=X, U=U)
+    opt = design_or_reject(plant, pattern, X=X, U=U)
     sep = pg.baseline(plant, pattern, X=X, U=U, kind="separation")
     assert sep.cost > 1.1 * opt.cost
     reg = pg.baseline(plant, pattern, X=X, U=U, kind="regulator")

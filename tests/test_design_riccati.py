@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 import patterngen as pg
 from conftest import (
     PATTERN_KINDS,
+    design_or_reject,
     random_plant,
     random_problem,
     riccati_conditioned,
@@ -35,7 +36,7 @@ def test_random_design_is_verified_optimal_and_admissible(params):
     seed, n, nu, ny, kind, share = params
     plant, pattern, X, U = random_problem(seed, n, nu, ny, kind, share)
     assume(riccati_conditioned(plant))
-    res = pg.design(plant, pattern, X=X, U=U)
+    res = design_or_reject(plant, pattern, X=X, U=U)
     assume(well_conditioned(res))
     for key in ("riccati_P", "riccati_Q", "regulator", "dual_regulator"):
         assert res.residuals[key] <= 1e-9, (key, res.residuals[key])
@@ -57,7 +58,7 @@ def test_feasible_perturbations_of_YV_never_lower_the_cost(params, pseed):
     seed, n, nu, ny, kind, share = params
     plant, pattern, X, U = random_problem(seed, n, nu, ny, kind, share)
     assume(riccati_conditioned(plant))
-    res = pg.design(plant, pattern, X=X, U=U)
+    res = design_or_reject(plant, pattern, X=X, U=U)
     assume(well_conditioned(res))
     dual_set = pg.solve_dual_regulator(plant, pattern)
     rng = np.random.default_rng(pseed)
@@ -78,7 +79,7 @@ def test_varrho_is_the_transient_cost_of_controller_48(params, pseed):
     seed, n, nu, ny, kind, share = params
     plant, pattern, X, U = random_problem(seed, n, nu, ny, kind, share)
     assume(riccati_conditioned(plant))
-    res = pg.design(plant, pattern, X=X, U=U)
+    res = design_or_reject(plant, pattern, X=X, U=U)
     assume(well_conditioned(res))
     dual_set = pg.solve_dual_regulator(plant, pattern)
     c = np.random.default_rng(pseed).standard_normal(dual_set.dimension)
@@ -194,3 +195,24 @@ def test_rho_o_predicts_the_steady_state_from_any_initial_state(double_integrato
     state = sla.expm(cl.A * 60.0) @ (np.concatenate([x0, xk0]) + cl.B @ w0)
     rho = res.rho_o(w0, x0=x0, controller_state0=xk0)
     assert np.allclose(state[: plant.n], X @ rho, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "args", [(1494, 2, 1, 1, "double-oscillation"), (1228, 3, 1, 1, "mixture")]
+)
+def test_an_optimum_that_needs_unrealizable_gains_is_refused(args):
+    """r ≥ n: γ* → 0 needs ‖Ṽ‖ ~ 1e6–1e9 ‖𝓕‖. The Appendix D algebra still "verifies" such a
+    design, so the route escalates to the independent check, which it fails."""
+    plant, pattern, X, U = random_problem(*args)
+    with pytest.raises(pg.VerificationError, match="generator gain"):
+        pg.design(plant, pattern, X=X, U=U)
+
+
+def test_a_fragile_but_confirmed_optimum_is_returned_with_a_warning():
+    plant, pattern, X, U = random_problem(568, 2, 1, 2, "double-oscillation")
+    with pytest.warns(pg.errors.ConditioningWarning, match="numerically fragile"):
+        res = pg.design(plant, pattern, X=X, U=U)
+    assert res.details["generator_gain_ratio"] > 1e4
+    assert res.details["cost_independent"] == pytest.approx(
+        res.cost, abs=1e-7 * res.details["cost_h2"]
+    )

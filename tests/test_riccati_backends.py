@@ -51,13 +51,20 @@ def _random_scaled(seed, n, m, k):
 
 
 def _well_posed(A, B, Q):
-    """The CARE and the stability of its closed loop are decidable in double precision."""
+    """The CARE and the stability of its closed loop are decidable in double precision.
+
+    Bauer–Fike: forming A + BK perturbs its eigenvalues by up to κ(V)·eps·(‖A‖ + ‖BK‖);
+    the stability margin must exceed that bound (nearly uncontrollable random pairs give
+    ‖K‖ ~ 1e11 and fail it even without any scaling).
+    """
     try:
-        P = care(A, B, Q, backend="scipy").P
+        sol = care(A, B, Q, backend="scipy")
     except pg.RiccatiError:
         return False
-    _, V = np.linalg.eig(A - B @ B.T @ P)
-    return np.linalg.cond(V) < 1e8
+    Ak = A + B @ sol.K
+    lam, V = np.linalg.eig(Ak)
+    bound = np.linalg.cond(V) * 1e2 * np.finfo(float).eps * np.linalg.norm(Ak, 2)
+    return bool(bound < 0.1 * np.min(np.abs(lam.real)))
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

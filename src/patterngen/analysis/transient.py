@@ -197,7 +197,8 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
         return _fail(
             "spectrum",
             f"besides the r = {r} pattern modes the closed loop has the mode "
-            f"{_fmt(tra[0])}, which is not stable",
+            f"{_fmt(tra[0])}, which is not stable by more than the resolution "
+            f"1e-9·‖A_cl‖₁ = {stab_tol:.2g} of the computed spectrum",
             pat,
             tra,
         ), None

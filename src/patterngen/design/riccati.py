@@ -36,7 +36,8 @@ __all__ = ["design_riccati", "varrho"]
 COST_RTOL = 1e-7
 #: Largest accepted relative residual of the dual regulator equation (25).
 DUAL_RTOL = 1e-9
-#: ‖Ṽ‖ / max(1, ‖𝓕‖) above which the design warns that it is numerically fragile.
+#: ‖Ṽ‖ / max(1, ‖𝓕‖) above which the design is checked by transient_cost whatever
+#: ``verify`` says, and a ConditioningWarning is issued if it passes.
 FRAGILE_GAIN = 1e4
 
 
@@ -107,17 +108,15 @@ def design_riccati(
     )
     gain = float(np.linalg.norm(Vt)) / max(1.0, float(np.linalg.norm(F)))
     details = {"cost_dual": dual, "cost_h2": h2, "generator_gain_ratio": gain}
-    if gain > FRAGILE_GAIN:
-        warnings.warn(
-            f"the optimal generator gain ‖Ṽ‖ is {gain:.1e} times the Kalman gain ‖𝓕‖ "
-            f"(γ* = {primal:.3g} against the LQG cost {h2:.3g}): the optimum is approached "
-            "only with very large gains, e.g. when Λ can absorb every plant mode (r ≥ n); "
-            "the controller is numerically fragile", ConditioningWarning, stacklevel=3)
-    if verify == "full":
+    fragile = gain > FRAGILE_GAIN
+    if verify == "full" or fragile:  # the algebra of Appendix D is not enough at such gains
         tc = transient_cost(plant, pattern, controller, X=X)
+        why = (f"; the optimum needs a generator gain ‖Ṽ‖ = {gain:.1e} ‖𝓕‖ (γ* ≈ {primal:.3g} "
+               f"against the LQG cost {h2:.3g}, e.g. Λ absorbs every plant mode), which "
+               "floating point cannot realize" if fragile else "")
         if tc.cost is None or not np.isfinite(tc.cost):
             raise VerificationError(
-                f"Theorem 2 controller failed the independent check: {tc.reason}"
+                f"Theorem 2 controller failed the independent check: {tc.reason}{why}"
             )
         gap = abs(tc.cost - primal) / ref
         residuals["cost_independent"] = gap
@@ -125,8 +124,14 @@ def design_riccati(
         if gap > COST_RTOL:
             raise VerificationError(
                 f"Theorem 2 cost {primal:.10g} disagrees with the independent "
-                f"transient_cost {tc.cost:.10g} (relative {gap:.1e})"
+                f"transient_cost {tc.cost:.10g} (relative {gap:.1e}){why}"
             )
+        if fragile:
+            warnings.warn(
+                f"the optimal generator gain ‖Ṽ‖ is {gain:.1e} times the Kalman gain ‖𝓕‖ "
+                f"(γ* = {primal:.3g} against the LQG cost {h2:.3g}): the design passed the "
+                "independent check, but it is numerically fragile", ConditioningWarning,
+                stacklevel=3)
     Ycl = np.hstack([Y, -Y, np.eye(pattern.r)])  # ρ = ξ + Y(x − x̂), Appendix D
     W = Y @ B1 + V @ D2  # (31)
     Z = C1 @ X + plant.D1 @ U  # (12)

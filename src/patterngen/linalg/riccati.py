@@ -134,6 +134,13 @@ def care(
     -------
     CareSolution
 
+    Notes
+    -----
+    Stability of ``A + BK`` is certified by its computed eigenvalues. For a nearly
+    unstabilizable pair the gain is huge (‖K‖ ≫ ‖A‖) and that eigenproblem is itself
+    ill-conditioned; the certificate is then only as reliable as LAPACK's eigenvalues
+    (Bauer–Fike), and a design should be checked with ``verify="full"``.
+
     Raises
     ------
     RiccatiError
