@@ -59,8 +59,8 @@ def main(argv=None) -> int:
     step("Against the naive Kronecker/KKT route", suite.versus_naive, [n for n in ns if n <= 800])
     step("BLAS threads: 1 against 2", suite.threading, 400 if top >= 400 else top)
     step(
-        "Riccati route against the LMI route (n ≤ 40)",
-        lambda: _optional("benchmarks.bench_lmi", "table", 40 if not args.quick else 16),
+        "Riccati route against the LMI route (n ≤ 40, until it takes over a minute)",
+        lambda: _optional("benchmarks.bench_lmi", "table", 40 if not args.quick else 12),
     )
     step(
         "Linear closed-loop simulation against python-control's forced_response",

@@ -132,6 +132,31 @@ def run(max_n: int = max(SIZES), seed: int = 0, *, verbose: bool = False) -> lis
     return rows
 
 
+def table(max_n: int = max(SIZES)):
+    """(rows, markdown table) for ``python -m benchmarks``."""
+    rows = run(max_n)
+    lines = [
+        "| n | runs | Riccati [s] | LMI [s] | LMI / Riccati | cost agreement | lmi_gap | "
+        "LMI solves |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if r["error"]:
+            lines.append(f"| {r['n']} | — | — | — | — | — | — | FAILED: {r['error']} |")
+            continue
+        lines.append(
+            f"| {r['n']} | {r['runs']} | {r['riccati_s']:.4f} | {r['lmi_s']:.3f} | "
+            f"{r['ratio']:.0f} | {r['rel_cost_diff']:.1e} | {r['lmi_gap']:.1e} | "
+            f"{r['lmi_solves']} |"
+        )
+    if rows and rows[-1]["lmi_s"] > LMI_TIME_LIMIT:
+        lines += [
+            "",
+            f"Stopped: the LMI route took more than {LMI_TIME_LIMIT:.0f} s at n = {rows[-1]['n']}.",
+        ]
+    return rows, "\n".join(lines)
+
+
 HEADER = (
     f"{'n':>3} {'runs':>4} {'riccati [s]':>12} {'lmi [s]':>10} {'lmi/riccati':>12} "
     f"{'|Δcost|/cost':>13} {'lmi_gap':>9} {'solves':>6}"
