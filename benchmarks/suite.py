@@ -200,7 +200,7 @@ def versus_naive(ns):
 
 
 def backends_by_size(ns, scipy_max=800):
-    """One verified care() per back end and size: the evidence for ``AUTO_THRESHOLDS``."""
+    """One verified care() per back end and size: the evidence for ``AUTO_SCIPY_BELOW``."""
     rows = []
     for n in ns:
         plant, _ = chain(n)

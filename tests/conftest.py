@@ -6,13 +6,22 @@ failing example is reproducible from the seed that hypothesis prints.
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from hypothesis import settings
 
 import patterngen as pg
+
+# CI runs a fixed, reproducible set of examples (.ci/run sets HYPOTHESIS_PROFILE=ci), so a
+# submission lands or fails on its code and not on the draw; a developer's `make test`
+# explores new examples every run. Every test module builds its settings on this profile.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.register_profile("dev", print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
 
 PATTERN_KINDS = ("oscillation", "constant", "jordan", "mixture", "double-oscillation")
 

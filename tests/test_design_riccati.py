@@ -114,7 +114,7 @@ def test_design_from_pi_uses_a_regulator_solution(seed, n, nu, ny, kind):
     Pi = plant.Cp @ X0 + plant.Dp @ U0
     assume(np.linalg.norm(Pi) > 1e-3)
     pattern = pg.TargetPattern(Lam, Pi)
-    res = pg.design(plant, pattern, verify="full")
+    res = design_or_reject(plant, pattern, verify="full")
     assert res.residuals["regulator"] <= 1e-9 and res.residuals["regulator_pi"] <= 1e-9
     assert np.linalg.norm(res.U) <= np.linalg.norm(U0) * (1 + 1e-9) + 1e-12  # min-norm U
     assert pg.check_admissible(plant, pattern, res.controller).admissible

@@ -144,11 +144,11 @@ def test_designs_agree_across_back_ends(backend):
 
 
 def test_auto_choice_follows_the_thresholds():
-    from patterngen.linalg.riccati import AUTO_THRESHOLDS
+    from patterngen.linalg.riccati import AUTO_SCIPY_BELOW as small
 
-    small, large = AUTO_THRESHOLDS
+    fast = "slicot" if "slicot" in cb.available() else "sign"
     assert choose_backend(small - 1) == "scipy"
-    assert choose_backend(large) == "sign"
-    assert choose_backend(small) == ("slicot" if "slicot" in cb.available() else "sign")
+    assert choose_backend(small) == fast
+    assert choose_backend(5000) == fast
     with pytest.raises(ValueError, match="unknown Riccati backend"):
         care(np.eye(1), np.eye(1), np.eye(1), backend="magic")

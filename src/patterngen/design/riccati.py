@@ -101,19 +101,23 @@ def design_riccati(
         "cost_primal_dual": abs(primal - dual) / ref,
         "cost_least_squares": abs(opt["objective"] - primal) / ref,
     }
-    _check(residuals)
+    gain = float(np.linalg.norm(Vt)) / max(1.0, float(np.linalg.norm(F)))
+    fragile = gain > FRAGILE_GAIN
+    why = (
+        f"; the optimum needs a generator gain ‖Ṽ‖ = {gain:.1e} ‖𝓕‖ (γ* ≈ {primal:.3g} "
+        f"against the LQG cost {h2:.3g}, e.g. Λ absorbs every plant mode), which "
+        "floating point cannot realize"
+        if fragile
+        else ""
+    )
+    _check(residuals, why)
     controller = controller_48(plant, pattern, X, U, K, F, Vt)
     poles = np.concatenate(
         [lqr.closed_loop_eigenvalues, pattern.eigenvalues(), kal.closed_loop_eigenvalues]
     )
-    gain = float(np.linalg.norm(Vt)) / max(1.0, float(np.linalg.norm(F)))
     details = {"cost_dual": dual, "cost_h2": h2, "generator_gain_ratio": gain}
-    fragile = gain > FRAGILE_GAIN
     if verify == "full" or fragile:  # the algebra of Appendix D is not enough at such gains
         tc = transient_cost(plant, pattern, controller, X=X)
-        why = (f"; the optimum needs a generator gain ‖Ṽ‖ = {gain:.1e} ‖𝓕‖ (γ* ≈ {primal:.3g} "
-               f"against the LQG cost {h2:.3g}, e.g. Λ absorbs every plant mode), which "
-               "floating point cannot realize" if fragile else "")
         if tc.cost is None or not np.isfinite(tc.cost):
             raise VerificationError(
                 f"Theorem 2 controller failed the independent check: {tc.reason}{why}"
@@ -130,8 +134,10 @@ def design_riccati(
             warnings.warn(
                 f"the optimal generator gain ‖Ṽ‖ is {gain:.1e} times the Kalman gain ‖𝓕‖ "
                 f"(γ* = {primal:.3g} against the LQG cost {h2:.3g}): the design passed the "
-                "independent check, but it is numerically fragile", ConditioningWarning,
-                stacklevel=3)
+                "independent check, but it is numerically fragile",
+                ConditioningWarning,
+                stacklevel=3,
+            )
     Ycl = np.hstack([Y, -Y, np.eye(pattern.r)])  # ρ = ξ + Y(x − x̂), Appendix D
     W = Y @ B1 + V @ D2  # (31)
     Z = C1 @ X + plant.D1 @ U  # (12)
@@ -160,7 +166,7 @@ def design_riccati(
     )
 
 
-def _check(residuals: dict[str, float]) -> None:
+def _check(residuals: dict[str, float], why: str = "") -> None:
     limits = {
         "dual_regulator": DUAL_RTOL,
         "optimality": 1e-8,
@@ -171,7 +177,7 @@ def _check(residuals: dict[str, float]) -> None:
         if not residuals[key] <= limit:
             raise VerificationError(
                 f"Theorem 2 self-check '{key}' failed: {residuals[key]:.2e} "
-                f"> {limit:.0e}; the design was not returned"
+                f"> {limit:.0e}; the design was not returned{why}"
             )
 
 

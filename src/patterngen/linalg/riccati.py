@@ -28,9 +28,11 @@ from . import care_backends
 __all__ = ["BACKENDS", "CareSolution", "care", "care_residual", "choose_backend", "refine"]
 
 BACKENDS = ("scipy", "slicot", "sign")
-#: ``auto`` uses scipy below the first size, SLICOT (when installed) below the second, and
-#: the sign function above; measured on this project's benchmark machine (benchmarks/).
-AUTO_THRESHOLDS = (60, 1200)
+#: ``auto`` uses scipy below this size, and above it SLICOT when a binding is installed,
+#: else the sign function. Measured on the benchmark machine (benchmarks/RESULTS.md, one
+#: thread): SLICOT beat the sign function at every n from 400 to 1600 (0.92 s against
+#: 1.12 s at n = 400, 50 s against 90 s at n = 1600) and both beat scipy 4-8x from n = 200.
+AUTO_SCIPY_BELOW = 60
 
 
 @dataclass(frozen=True)
@@ -86,13 +88,10 @@ def care_residual(
 
 
 def choose_backend(n: int) -> str:
-    """The automatic back end for an n-state CARE (see ``AUTO_THRESHOLDS``)."""
-    small, large = AUTO_THRESHOLDS
-    if n < small:
+    """The automatic back end for an n-state CARE (see ``AUTO_SCIPY_BELOW``)."""
+    if n < AUTO_SCIPY_BELOW:
         return "scipy"
-    if n < large and "slicot" in care_backends.available():
-        return "slicot"
-    return "sign"
+    return "slicot" if "slicot" in care_backends.available() else "sign"
 
 
 def care(
