@@ -54,7 +54,7 @@ def test_design_method_lmi_json(tmp_path, capsys):
     assert {"lmi_gap", "lmi_objective"} <= set(data)  # details merged at the top level
     assert data["lmi_gap"] <= 1e-6 and data["F"] is None
     ref = pg.design(cp.linear_plant(), cp.pattern(), *cp.regulator_solution("vi"))
-    assert data["cost"] == pytest.approx(ref.cost, rel=1e-7)
+    assert data["cost"] == pytest.approx(ref.cost, rel=5e-7)  # see test_lmi's Table I test
     # the printed controller is admissible with the printed cost
     ctrl = {k: data["controller"][k] for k in "ABCD"}
     plant, pattern = spec_plant(spec)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -9,15 +11,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import PATTERN_KINDS, random_lam
-from patterngen.errors import RiccatiError
+from patterngen.errors import RiccatiError, RiccatiFallbackWarning
 from patterngen.linalg import (
     PatternSylvester,
     UnstableSubspaces,
     care,
+    care_backends,
     care_residual,
     uncontrollable_modes,
     unobservable_modes,
 )
+from patterngen.linalg.riccati import BACKENDS
 
 seeds = st.integers(0, 2**31 - 1)
 
@@ -115,6 +119,15 @@ def test_care_is_the_stabilizing_solution(seed, n, m):
     assert care_residual(A, B, C.T @ C, P2) < 1e-8
 
 
-def test_care_refuses_an_unstabilizable_pair():
-    with pytest.raises(RiccatiError, match="LQR test"):
-        care(np.diag([1.0, -1.0]), np.array([[0.0], [1.0]]), np.eye(2), name="LQR test")
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_care_refuses_an_unstabilizable_pair(backend):
+    """Every back end refuses; a fast one that fails first says so before scipy refuses."""
+    if backend not in care_backends.available():
+        pytest.skip(f"{backend} back end not installed")
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        with pytest.raises(RiccatiError, match="LQR test"):
+            care(np.diag([1.0, -1.0]), [[0.0], [1.0]], np.eye(2), backend=backend, name="LQR test")
+    fell_back = [w for w in seen if issubclass(w.category, RiccatiFallbackWarning)]
+    assert all("falling back to scipy" in str(w.message) for w in fell_back)
+    assert backend != "scipy" or not fell_back

@@ -146,9 +146,10 @@ def test_designs_agree_across_back_ends(backend):
 def test_auto_choice_follows_the_thresholds():
     from patterngen.linalg.riccati import AUTO_SCIPY_BELOW as small
 
-    fast = "slicot" if "slicot" in cb.available() else "sign"
-    assert choose_backend(small - 1) == "scipy"
-    assert choose_backend(small) == fast
-    assert choose_backend(5000) == fast
+    if "slicot" in cb.available():
+        assert {choose_backend(n) for n in (1, small - 1, small, 5000)} == {"slicot"}
+    else:
+        assert choose_backend(small - 1) == "scipy"
+        assert choose_backend(small) == choose_backend(5000) == "sign"
     with pytest.raises(ValueError, match="unknown Riccati backend"):
         care(np.eye(1), np.eye(1), np.eye(1), backend="magic")

@@ -46,7 +46,10 @@ Section V and on random plants; see ``tests/test_lmi.py`` and ``benchmarks/bench
 
 **Accuracy**, the relative error of the verified cost (measured; the tests assert less):
 
-* against Theorem 2 on the cart–pendulum, all six patterns of Table I: ≤ 2e-8;
+* against Theorem 2 on the cart–pendulum, all six patterns of Table I: ≤ 1.1e-7 (which
+  patterns reach 1e-10 and which stop near 1e-7 depends on rounding in the preconditioner's
+  two CAREs: ≤ 2e-8 when scipy solves them, ≤ 1.1e-7 with SLICOT, ≤ 1e-9 with the sign
+  function);
 * against Theorem 2 on 74 random plants with n ≤ 6 (tests/conftest's generator, draws
   with γ* ≈ 0 or cond(I − XY) > 1e6 excluded): median 2e-11, 90th percentile 8e-10,
   worst 4e-8, except one draw with cond 𝒫 ≈ 1e7 whose cost is 1.4e-3 too high. That

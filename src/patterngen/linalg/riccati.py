@@ -28,10 +28,9 @@ from . import care_backends
 __all__ = ["BACKENDS", "CareSolution", "care", "care_residual", "choose_backend", "refine"]
 
 BACKENDS = ("scipy", "slicot", "sign")
-#: ``auto`` uses scipy below this size, and above it SLICOT when a binding is installed,
-#: else the sign function. Measured on the benchmark machine (benchmarks/RESULTS.md, one
-#: thread): SLICOT beat the sign function at every n from 400 to 1600 (0.92 s against
-#: 1.12 s at n = 400, 50 s against 90 s at n = 1600) and both beat scipy 4-8x from n = 200.
+#: ``auto`` uses SLICOT whenever a binding is installed; without one, scipy below this size
+#: and the sign function above. Measured on the benchmark machine (one BLAS thread, the
+#: oscillator chain; benchmarks/RESULTS.md and the note in choose_backend).
 AUTO_SCIPY_BELOW = 60
 
 
@@ -88,10 +87,18 @@ def care_residual(
 
 
 def choose_backend(n: int) -> str:
-    """The automatic back end for an n-state CARE (see ``AUTO_SCIPY_BELOW``)."""
-    if n < AUTO_SCIPY_BELOW:
-        return "scipy"
-    return "slicot" if "slicot" in care_backends.available() else "sign"
+    """The automatic back end for an n-state CARE.
+
+    SLICOT SB02MD (a Hamiltonian Schur method) was faster than scipy's QZ at every size
+    measured, n = 10 … 800 (1.9× at n = 10, 8.4× at n = 800), and faster than the sign
+    function from n = 400 up (50 s against 90 s at n = 1600). The sign function is faster
+    below n ≈ 300, by at most a few milliseconds up to n = 100, which does not buy the
+    weaker accuracy of an iteration on an ill-conditioned problem; it is the choice only
+    when no SLICOT binding is installed and n ≥ ``AUTO_SCIPY_BELOW``.
+    """
+    if "slicot" in care_backends.available():
+        return "slicot"
+    return "scipy" if n < AUTO_SCIPY_BELOW else "sign"
 
 
 def care(
