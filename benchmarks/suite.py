@@ -164,37 +164,47 @@ def versus_h2syn(ns):
 
 
 def versus_naive(ns):
-    """The library's design against the naive Kronecker/KKT route (benchmarks/naive.py)."""
+    """The library's design against the naive Kronecker/KKT route (benchmarks/naive.py).
+
+    Two pairs per size: the design with scipy's CARE (the naive route's own solver, so the
+    ratio isolates everything but the CAREs) and the design as a user gets it (``auto``).
+    """
     rows = []
     for n in ns:
         plant, pattern = chain(n)
         res = pg.design(plant, pattern)
+        reps = max(1, REPS.get(n, 1) - 1)
+
+        def naive():
+            return naive_design(plant, pattern, res.X, res.U)
+
         with threadpool_limits(1):
-            pair = paired(
-                lambda: pg.design(plant, pattern, riccati_backend="scipy"),
-                lambda: naive_design(plant, pattern, res.X, res.U),
-                max(1, REPS.get(n, 1) - 1),
-            )
-        cost, _, _, kkt = naive_design(plant, pattern, res.X, res.U)
+            same = paired(lambda: pg.design(plant, pattern, riccati_backend="scipy"), naive, reps)
+            auto = paired(lambda: pg.design(plant, pattern), naive, reps)
+        cost, _, _, kkt = naive()
         rows.append(
             dict(
                 n=n,
-                t_ours=np.median(pair.a),
-                t_naive=np.median(pair.b),
-                cell=pair.cell(),
+                t_ours=np.median(same.a),
+                t_auto=np.median(auto.a),
+                t_naive=np.median(same.b + auto.b),
+                cell=same.cell(),
+                cell_auto=auto.cell(),
                 kkt_mib=kkt / 2**20,
                 cost_rel=abs(cost - res.cost) / res.cost,
             )
         )
     lines = [
-        "| n | patterngen (scipy CARE) [s] | naive [s] | ours / naive (median [min, max]) | "
+        "| n | naive [s] | patterngen, scipy CARE [s] | ours (scipy) / naive | "
+        f"patterngen, auto ({choose_backend(ns[-1])}) [s] | ours (auto) / naive | "
         "naive KKT matrix | cost agreement |",
-        "|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['n']} | {r['t_ours']:.3f} | {r['t_naive']:.3f} | {r['cell']} | "
-            f"{r['kkt_mib']:.0f} MiB | {r['cost_rel']:.1e} |"
+            f"| {r['n']} | {r['t_naive']:.3f} | {r['t_ours']:.3f} | {r['cell']} | "
+            f"{r['t_auto']:.3f} | {r['cell_auto']} | {r['kkt_mib']:.0f} MiB | "
+            f"{r['cost_rel']:.1e} |"
         )
     return rows, "\n".join(lines)
 
