@@ -121,3 +121,41 @@ def test_controller_inputs_are_validated(double_integrator):
         pg.transient_cost(plant, pattern, {"A": [[0.0]]})
     with pytest.raises(pg.NonFiniteError, match="controller A"):
         pg.transient_cost(plant, pattern, ([[np.nan]], [[1.0]], [[1.0]], [[0.0]]))
+
+
+def _badly_scaled_plant(n=120, seed=1):
+    """A dense random plant with n/4 disturbance and error channels: ‖A_cl‖₁ ~ 1e5."""
+    rng = np.random.default_rng(seed)
+    nu = ny = n // 10
+    nw = n // 4
+    A = rng.standard_normal((n, n)) / np.sqrt(n)
+    plant = pg.GeneralizedPlant(
+        A=A,
+        B1=np.hstack([rng.standard_normal((n, nw)), np.zeros((n, ny))]),
+        B2=rng.standard_normal((n, nu)),
+        C1=np.vstack([rng.standard_normal((nw, n)), np.zeros((nu, n))]),
+        D1=np.vstack([np.zeros((nw, nu)), np.eye(nu)]),
+        C2=rng.standard_normal((ny, n)),
+        D2=np.hstack([np.zeros((ny, nw)), np.eye(ny)]),
+        Cp=rng.standard_normal((1, n)),
+        Dp=np.zeros((1, nu)),
+    )
+    Lam = sla.block_diag(*([[0.0, w], [-w, 0.0]] for w in (1.3, 2.1)))
+    return plant, pg.TargetPattern(Lam, np.array([[1.0, 0.0, 0.5, 0.2]]))
+
+
+def test_eigenvectors_of_a_large_norm_closed_loop_are_found():
+    """Regression: with ‖A_cl‖ large, one stacked least-squares solve let the Π rows pull
+    M off the eigenvectors and a correct design was called non-admissible (n = 120)."""
+    plant, pattern = _badly_scaled_plant()
+    res = pg.design(plant, pattern, verify="full")
+    rep = pg.check_admissible(plant, pattern, res.controller, X=res.X)
+    assert rep.admissible, rep.reason
+    assert res.residuals["cost_independent"] <= max(1e-7, rep.rounding_bound)
+    # the tolerance, widened to the rounding bound (2.6e-3 here), still rejects a state
+    # pattern that is wrong by 10 % in a random direction
+    E = np.random.default_rng(0).standard_normal(res.X.shape)
+    Xw = res.X + 0.1 * np.linalg.norm(res.X) * E / np.linalg.norm(E)
+    wrong = pg.check_admissible(plant, pattern, res.controller, X=Xw)
+    assert not wrong.admissible and wrong.condition == "state pattern"
+    assert 1e-7 < rep.rounding_bound < 1e-2

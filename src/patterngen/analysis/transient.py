@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
 from ..pattern import TargetPattern
@@ -53,6 +54,11 @@ class AdmissibilityReport:
         Left eigenvectors normalized by ``Y_cl X_cl = I``; ``ρ_o = Y_cl x_cl(0)``.
     pattern_eigenvalues, transient_eigenvalues : ndarray
         The closed-loop spectrum split by count and gap.
+    rounding_bound : float
+        ``10 eps ‖A_cl‖₁ / sep``, with LAPACK's estimate of the separation of the pattern
+        and transient blocks of the Schur form (``dtrsen``): the relative accuracy to which
+        X_cl, and the cost computed from it, can be known in floating point. Residual
+        tests of (3) beyond the eigenvalue equation accept ``max(1e-7, rounding_bound)``.
     """
 
     admissible: bool
@@ -62,6 +68,7 @@ class AdmissibilityReport:
     Y_cl: np.ndarray | None
     pattern_eigenvalues: np.ndarray
     transient_eigenvalues: np.ndarray
+    rounding_bound: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -218,20 +225,40 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
     S11, S12, S22 = T[:r, :r], T[:r, r:], T[r:, r:]
     Z = sla.solve_sylvester(S11, -S22, -S12) if N > r else np.zeros((r, 0))
     Q1 = Q[:, :r]
-    M, why, cond = _eigenstructure(S11, pattern, cl, Q1, X, plant)
+    bound = _rounding_bound(T, Q, r, scale)
+    M, why, cond = _eigenstructure(S11, pattern, cl, Q1, X, plant, bound=bound)
     if M is None:
         return _fail(cond, why, pat, tra), None
     Xcl = Q1 @ M
     Ycl = np.linalg.solve(M, np.hstack([np.eye(r), -Z]) @ Q.T)
-    report = AdmissibilityReport(True, "", "", Xcl, Ycl, pat, tra)
+    report = AdmissibilityReport(True, "", "", Xcl, Ycl, pat, tra, bound)
     return report, (Z, S22, Q, M)
 
 
-def _eigenstructure(S11, pattern, cl, Q1, X, plant, *, use_pi=True):
+def _rounding_bound(T, Q, r, scale):
+    """``10 eps ‖A_cl‖₁ / sep(S11, S22)``: the attainable accuracy of X_cl (AdmissibilityReport)."""
+    N = T.shape[0]
+    if N == r:
+        return 0.0
+    select = np.zeros(N, dtype=np.int32)
+    select[:r] = 1  # already leading: dtrsen only estimates the condition numbers
+    m = r * (N - r)
+    out = lapack.dtrsen(select, T, Q, job="V", lwork=2 * m + 1, liwork=m + 1)
+    sep, info = float(out[6]), out[-1]
+    if info != 0 or not sep > 0:
+        return math.inf
+    return 10 * np.finfo(float).eps * scale / sep
+
+
+def _eigenstructure(S11, pattern, cl, Q1, X, plant, *, use_pi=True, bound=0.0):
     """Find M with S11 M = M Λ (and Π = H Q1 M, X = Q1[:n] M when required).
 
-    Each block of equations is scaled to unit size (the Sylvester block by ‖A_cl‖, the
-    backward-error scale of S11) before the least-squares solve and the residual test.
+    Two stages. S11 M = M Λ is a hard constraint: its solution set is the numerical null
+    space of the Sylvester operator, whose rank is decided relative to ‖A_cl‖ (the
+    backward-error scale of S11). The other blocks, each scaled to unit size, are then
+    solved by least squares within that null space. (One stacked least-squares solve is
+    wrong when ‖A_cl‖ is large: the scaled Sylvester rows become so weak that the Π rows
+    pull M off the eigenvectors — seen at n = 400 with ‖A_cl‖₁ ≈ 4e6.)
     """
     r = pattern.r
     Ir = np.eye(r)
@@ -262,17 +289,22 @@ def _eigenstructure(S11, pattern, cl, Q1, X, plant, *, use_pi=True):
                 "the plant part of X_cl equals X",
             )
         )
-    G = np.vstack([b[0] / b[2] for b in blocks])
-    g = np.concatenate([b[1] / b[2] for b in blocks])
-    Uu, s, Vt = sla.svd(G, full_matrices=True)
-    rank = int(np.sum(s > EIGENSTRUCTURE_RTOL * max(s[0], 1.0)))
-    m = Vt[:rank].T @ ((Uu[:, :rank].T @ g) / s[:rank])
-    null = Vt[rank:].T
-    if null.shape[1]:  # a generic member of the solution set, reproducibly chosen
-        m = m + null @ np.random.default_rng(20231023).standard_normal(null.shape[1])
-    for block, b, scale, cond, text in blocks:
+    _, sv, Vt = sla.svd(blocks[0][0] / acl, full_matrices=True)
+    kernel = Vt[int(np.sum(sv > EIGENSTRUCTURE_RTOL * max(sv[0], 1.0))) :].T  # S11 M = M Λ
+    m = np.zeros(r * r)
+    free = kernel
+    if len(blocks) > 1 and kernel.shape[1]:
+        G = np.vstack([b[0] / b[2] for b in blocks[1:]]) @ kernel
+        g = np.concatenate([b[1] / b[2] for b in blocks[1:]])
+        Uu, s, Wt = sla.svd(G, full_matrices=True)
+        rank = int(np.sum(s > EIGENSTRUCTURE_RTOL * max(s[0] if s.size else 0.0, 1.0)))
+        m = kernel @ (Wt[:rank].T @ ((Uu[:, :rank].T @ g) / s[:rank]))
+        free = kernel @ Wt[rank:].T
+    if free.shape[1]:  # a generic member of the solution set, reproducibly chosen
+        m = m + free @ np.random.default_rng(20231023).standard_normal(free.shape[1])
+    for k, (block, b, scale, cond, text) in enumerate(blocks):
         res = np.linalg.norm(block @ m - b) / (scale * max(np.linalg.norm(m), 1.0))
-        if res > EIGENSTRUCTURE_RTOL:
+        if res > (EIGENSTRUCTURE_RTOL if k == 0 else max(EIGENSTRUCTURE_RTOL, bound)):
             return (
                 None,
                 (
@@ -285,7 +317,8 @@ def _eigenstructure(S11, pattern, cl, Q1, X, plant, *, use_pi=True):
     if np.linalg.cond(M) > RANK_COND_MAX:
         if (
             len(blocks) > 1
-            and _eigenstructure(S11, pattern, cl, Q1, None, plant, use_pi=False)[0] is not None
+            and _eigenstructure(S11, pattern, cl, Q1, None, plant, use_pi=False, bound=bound)[0]
+            is not None
         ):
             cond, text = blocks[1][3], blocks[1][4]
             return (

@@ -125,7 +125,9 @@ def design_riccati(
         gap = abs(tc.cost - primal) / ref
         residuals["cost_independent"] = gap
         details["cost_independent"] = tc.cost
-        if gap > COST_RTOL:
+        # the independent evaluation is itself only as accurate as the closed loop's
+        # pattern/transient separation allows (AdmissibilityReport.rounding_bound)
+        if gap > max(COST_RTOL, tc.admissibility.rounding_bound):
             raise VerificationError(
                 f"Theorem 2 cost {primal:.10g} disagrees with the independent "
                 f"transient_cost {tc.cost:.10g} (relative {gap:.1e}){why}"
