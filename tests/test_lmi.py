@@ -166,9 +166,11 @@ def test_random_plants_match_theorem_2(seed, n, nu, ny, kind, share):
     ref = pg.design(plant, pattern, X=X, U=U)
     assume(well_conditioned(ref, margin=0.05) and riccati_conditioning(plant) < COND_MAX)
     # not near the boundary det(I − XY) = 0 of (36), where (46) needs T⁻¹ (Lemma 3), and
-    # not γ* ≈ 0 (Λ absorbs the plant), where the LMI optimum is degenerate
+    # not γ* ≪ the LQG cost (Λ nearly absorbs the plant, r = n), where the LMI optimum is
+    # degenerate: at γ* = 1.75e-5 · LQG (seed 212989277, n = r = 4) Clarabel's objective
+    # was 1 % off and the route refused with VerificationError, as documented in lmi.py
     assume(np.linalg.cond(np.eye(n) - X @ ref.Y) < 1e6)
-    assume(ref.cost > 1e-6 * ref.details["cost_h2"])
+    assume(ref.cost > 1e-4 * ref.details["cost_h2"])
     res = pg.design(plant, pattern, X=X, U=U, method="lmi")
     assert res.method == "lmi" and res.verification == "full"
     assert res.cost == pytest.approx(ref.cost, rel=1e-5)

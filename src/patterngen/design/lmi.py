@@ -31,7 +31,9 @@ Section V and on random plants; see ``tests/test_lmi.py`` and ``benchmarks/bench
    ill-posed for the solver (Clarabel reported "optimal" margins of −1e-5 for δ = 1e-6 on
    the cart–pendulum). Where the infimum needs ``det(I − XY) → 0`` (Lemma 3; e.g.
    γ* = 0 because Λ absorbs every plant mode) no strictly feasible point is near the
-   optimum and we raise :class:`~patterngen.errors.VerificationError`.
+   optimum and we raise :class:`~patterngen.errors.VerificationError`. Nearly degenerate
+   optima fail the same way: at γ* = 1.75e-5 × the LQG cost (a random r = n = 4 draw)
+   Clarabel's objective was 1 % above the verified cost and the design was refused.
 5. **Two passes.** Pass 1 in the predicted scaling, Clarabel at tolerance 1e-9 without its
    own equilibration (our scaling replaces it; with it, accuracy on plants without
    Assumption 3 was 10–1000× worse), falling back to 1e-8 with equilibration if the status
