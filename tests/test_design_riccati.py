@@ -122,15 +122,7 @@ def test_design_from_pi_uses_a_regulator_solution(seed, n, nu, ny, kind):
 
 def _standard_h2_cost(plant):
     """An independent LQG H2 norm: scipy CAREs, the closed loop, one Lyapunov equation."""
-    A, B1, B2, C1, D1, C2, D2 = (
-        plant.A,
-        plant.B1,
-        plant.B2,
-        plant.C1,
-        plant.D1,
-        plant.C2,
-        plant.D2,
-    )
+    A, B1, B2, C1, D1, C2, D2 = plant.matrices
     Xr = sla.solve_continuous_are(A, B2, C1.T @ C1, np.eye(plant.n_u))
     Yr = sla.solve_continuous_are(A.T, C2.T, B1 @ B1.T, np.eye(plant.n_y))
     F2, L2 = -B2.T @ Xr, -Yr @ C2.T

@@ -111,15 +111,7 @@ COND_MAX = 1e5
 
 
 def riccati_conditioning(plant):
-    A, B1, B2, C1, D1, C2, D2 = (
-        plant.A,
-        plant.B1,
-        plant.B2,
-        plant.C1,
-        plant.D1,
-        plant.C2,
-        plant.D2,
-    )
+    A, B1, B2, C1, D1, C2, D2 = plant.matrices
     Xr = sla.solve_continuous_are(A, B2, C1.T @ C1, D1.T @ D1, s=C1.T @ D1)
     Yr = sla.solve_continuous_are(A.T, C2.T, B1 @ B1.T, D2 @ D2.T, s=B1 @ D2.T)
     return max(np.linalg.cond(Xr), np.linalg.cond(Yr))

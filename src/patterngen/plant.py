@@ -106,6 +106,11 @@ class GeneralizedPlant:
         ):
             object.__setattr__(self, name, value)
 
+    @property
+    def matrices(self) -> tuple[np.ndarray, ...]:
+        """``(A, B1, B2, C1, D1, C2, D2)``, the data of (1) in the paper's order."""
+        return self.A, self.B1, self.B2, self.C1, self.D1, self.C2, self.D2
+
     # -- sizes ---------------------------------------------------------------------------
     @property
     def n(self) -> int:

@@ -93,15 +93,7 @@ class ClosedLoop:
 def closed_loop(plant: GeneralizedPlant, controller) -> ClosedLoop:
     """Interconnect ``plant`` and ``controller`` (from y to u), eq. (1) with ``u = K̊ y``."""
     Ak, Bk, Ck, Dk = controller_arrays(controller, plant)
-    A, B1, B2, C1, D1, C2, D2 = (
-        plant.A,
-        plant.B1,
-        plant.B2,
-        plant.C1,
-        plant.D1,
-        plant.C2,
-        plant.D2,
-    )
+    A, B1, B2, C1, D1, C2, D2 = plant.matrices
     nk = Ak.shape[0]
     Cy = np.hstack([C2, np.zeros((plant.n_y, nk))])
     Dy = D2

@@ -142,15 +142,7 @@ def h2_preconditioner(plant) -> LmiScaling:
     >>> s.source, round(float(s.cost_h2 / np.sqrt(2)), 9)  # LQG cost 6√2 of the sliding block
     ('h2', 6.0)
     """
-    A, B1, B2, C1, D1, C2, D2 = (
-        plant.A,
-        plant.B1,
-        plant.B2,
-        plant.C1,
-        plant.D1,
-        plant.C2,
-        plant.D2,
-    )
+    A, B1, B2, C1, D1, C2, D2 = plant.matrices
     R1, R2 = D1.T @ D1, D2 @ D2.T
     try:
         lqr = care(A, B2, C1.T @ C1, R1, C1.T @ D1, name="H2 preconditioner (LQR)")
