@@ -29,12 +29,9 @@ from .design import METHODS, DesignResult, baseline, design
 from .design.baselines import KINDS as BASELINES
 from .errors import DimensionError, PatterngenError
 from .pattern import TargetPattern
-from .plant import GeneralizedPlant
+from .spec import Spec, spec_from_mapping
 
 __all__ = ["load_spec", "main"]
-
-PLANT_KEYS = ("A", "B1", "B2", "C1", "D1", "C2", "D2")
-OPTIONAL_KEYS = ("Cp", "Dp", "Pi", "X", "U")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -46,30 +43,9 @@ class _UsageError(Exception):
     pass
 
 
-def load_spec(path: str | Path):
-    """Read a JSON or TOML design spec into ``(plant, pattern, X, U)``.
-
-    The file holds matrices as nested lists under ``A, B1, B2, C1, D1, C2, D2, Lam`` and
-    either ``X, U`` or ``Cp, Pi`` (``Dp`` optional, zero by default).
-    """
-    data = _read_mapping(path, "SPEC")
-    known = set(PLANT_KEYS) | set(OPTIONAL_KEYS) | {"Lam"}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise DimensionError(
-            f"SPEC {path}: unknown key(s) {unknown}; known keys are {sorted(known)}"
-        )
-    missing = [k for k in (*PLANT_KEYS, "Lam") if k not in data]
-    if missing:
-        raise DimensionError(f"SPEC {path}: missing matrix/matrices {missing}")
-    has_xu = "X" in data or "U" in data
-    if not has_xu and not ("Pi" in data and "Cp" in data):
-        raise DimensionError(f"SPEC {path}: give either X and U, or Cp and Pi (Dp optional)")
-    plant = GeneralizedPlant(
-        **{k: data[k] for k in PLANT_KEYS}, Cp=data.get("Cp"), Dp=data.get("Dp")
-    )
-    pattern = TargetPattern(data["Lam"], data.get("Pi"))
-    return plant, pattern, data.get("X"), data.get("U")
+def load_spec(path: str | Path) -> Spec:
+    """Read a JSON or TOML design spec (keys: :mod:`patterngen.spec`) into a :class:`Spec`."""
+    return spec_from_mapping(_read_mapping(path, "SPEC"), source=f"SPEC {path}")
 
 
 def _read_mapping(path, what: str) -> dict:
@@ -128,7 +104,8 @@ def _cmd_design(args) -> int:
             f"--baseline {args.baseline} cannot be combined with --method {args.method}: "
             "a baseline is a fixed (non-optimal) controller of the form (48)"
         )
-    plant, pattern, X, U = load_spec(args.spec)
+    spec = load_spec(args.spec)
+    plant, pattern, X, U = spec.plant, spec.pattern, spec.X, spec.U
     if args.baseline is not None:
         res = baseline(plant, pattern, X=X, U=U, kind=args.baseline, verify=args.verify)
     else:
@@ -141,7 +118,8 @@ def _cmd_design(args) -> int:
 
 
 def _cmd_cost(args) -> int:
-    plant, pattern, X, _ = load_spec(args.spec)
+    spec = load_spec(args.spec)
+    plant, pattern, X = spec.plant, spec.pattern, spec.X
     ctrl = _read_mapping(args.controller, "controller")
     tc = transient_cost(plant, pattern, ctrl, X=X)
     finite = tc.cost is not None and math.isfinite(tc.cost)
@@ -161,8 +139,9 @@ def _cmd_cost(args) -> int:
 
 
 def _cmd_check(args) -> int:
-    plant, _, X, _ = load_spec(args.spec)
-    print(plant.assumptions(None if X is None else np.asarray(X, dtype=float)))
+    spec = load_spec(args.spec)
+    X = spec.X
+    print(spec.plant.assumptions(None if X is None else np.asarray(X, dtype=float)))
     return 0
 
 

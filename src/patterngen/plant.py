@@ -182,6 +182,70 @@ class GeneralizedPlant:
             Dp=Dp,
         )
 
+    @classmethod
+    def from_lqg(
+        cls, A, B, C, *, Q, R, N=None, G=None, QN, RN, NN=None, Cp=None, Dp=None
+    ) -> GeneralizedPlant:
+        """Build the plant from LQG weights, in python-control's conventions.
+
+        The plant is ``ẋ = A x + B u + G w_p``, ``y = C x + v`` with process noise w_p of
+        covariance QN, measurement noise v of covariance RN and ``E{w_p vᵀ} = NN``, and
+        the cost ``x'Qx + 2x'Nu + u'Ru`` (as for ``control.lqr(A, B, Q, R, N)`` and
+        ``control.lqe(A, G, C, QN, RN, NN)``). Returned is the generalized plant (1) with
+
+            [C1 D1]ᵀ[C1 D1] = [[Q, N], [Nᵀ, R]],
+            [B1; D2][B1; D2]ᵀ = [[G QN Gᵀ, G NN], [NNᵀGᵀ, RN]],
+
+        whose transient cost is the same for every controller (SPEC-NOTES §7; tested).
+        Its w and z are normalized (unit-intensity) signals: ``n_w`` and ``n_z`` are the
+        ranks of the two weight matrices.
+
+        Parameters
+        ----------
+        A : (n, n) array_like
+        B : (n, n_u) array_like
+        C : (n_y, n) array_like
+        Q : (n, n) array_like
+            State weight, symmetric PSD.
+        R : (n_u, n_u) array_like
+            Input weight; positive definite for the Riccati route (regular plant).
+        N : (n, n_u) array_like, optional
+            Cross weight.
+        G : (n, n_g) array_like, optional
+            Process-noise input matrix; the identity when omitted.
+        QN : (n_g, n_g) array_like
+            Process-noise covariance.
+        RN : (n_y, n_y) array_like
+            Measurement-noise covariance; positive definite for the Riccati route.
+        NN : (n_g, n_y) array_like, optional
+            Cross-covariance of process and measurement noise.
+        Cp, Dp : array_like, optional
+            The pattern output, as in the constructor.
+
+        Raises
+        ------
+        AssumptionError
+            If a weight is not symmetric positive semidefinite (the message names it).
+        DimensionError, NonFiniteError
+            For malformed matrices.
+
+        Examples
+        --------
+        >>> P = GeneralizedPlant.from_lqg([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]],
+        ...     [[1.0, 0.0]], Q=np.eye(2), R=[[0.1]], QN=np.eye(2), RN=[[1e-4]])
+        >>> P.n_w, P.n_z, bool(np.allclose(P.D2 @ P.D2.T, 1e-4))
+        (3, 3, True)
+        """
+        from .weights import noise_factor, performance_factor
+
+        A = as_matrix(A, "A")
+        n = A.shape[0]
+        B = as_matrix(B, "B", (n, None), hint="rows of B = n = rows of A")
+        C = as_matrix(C, "C", (None, n), hint="columns of C = n = rows of A")
+        C1, D1 = performance_factor(Q, R, N, n=n, nu=B.shape[1])
+        B1, D2 = noise_factor(G, QN, RN, NN, n=n, ny=C.shape[0])
+        return cls(A=A, B1=B1, B2=B, C1=C1, D1=D1, C2=C, D2=D2, Cp=Cp, Dp=Dp)
+
     def to_statespace(self):
         """Return the plant as a python-control ``StateSpace`` from ``[w; u]`` to ``[z; y]``."""
         import control
