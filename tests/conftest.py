@@ -74,6 +74,30 @@ def random_plant(rng, n, nu, ny, nwp=None, nzp=None, *, share=None, Cp_rows=0):
     return pg.GeneralizedPlant(A=A, B1=B1, B2=B2, C1=C1, D1=D1, C2=C2, D2=D2, Cp=Cp, Dp=Dp)
 
 
+def random_regular_plant(rng, n, nu, ny, *, share=None, Cp_rows=0):
+    """A random regular plant without Assumption 3: D1, D2 of full rank, both cross terms.
+
+    D1ᵀD1 ≠ I, D1ᵀC1 ≠ 0, D2D2ᵀ ≠ I, B1D2ᵀ ≠ 0 (generically); ``share`` plants Λ's
+    spectrum into A as in :func:`random_plant`.
+    """
+    b = random_plant(rng, n, nu, ny, nwp=n, nzp=n, share=share, Cp_rows=Cp_rows)
+    Su = np.eye(nu) + 0.5 * rng.standard_normal((nu, nu))  # D1 → D1 Su
+    Sy = np.eye(ny) + 0.5 * rng.standard_normal((ny, ny))  # D2 → Sy D2
+    Kc = 0.5 * rng.standard_normal((nu, n))  # D1ᵀC1 = Suᵀ Kc
+    Lc = 0.5 * rng.standard_normal((n, ny))  # B1D2ᵀ = Lc Syᵀ
+    return pg.GeneralizedPlant(
+        A=b.A,
+        B1=b.B1 + Lc @ b.D2,
+        B2=b.B2,
+        C1=b.C1 + b.D1 @ Kc,
+        D1=b.D1 @ Su,
+        C2=b.C2,
+        D2=Sy @ b.D2,
+        Cp=b.Cp,
+        Dp=b.Dp,
+    )
+
+
 def random_problem(seed, n, nu, ny, kind, share=False):
     """(plant, pattern, X, U) with (X, U) a random member of the regulator solution set."""
     rng = np.random.default_rng(seed)
@@ -93,10 +117,10 @@ def riccati_conditioned(plant, limit=1e6):
     to 1e11; there the design's own 1e-7..1e-9 checks fail by rounding (the route then
     raises, correctly) and the tests that use such draws were flaky (~20% of runs).
     """
-    A, B1, B2, C1, C2 = plant.A, plant.B1, plant.B2, plant.C1, plant.C2
-    try:
-        Pc = sla.solve_continuous_are(A, B2, C1.T @ C1, np.eye(plant.n_u))
-        Qk = sla.solve_continuous_are(A.T, C2.T, B1 @ B1.T, np.eye(plant.n_y))
+    A, B1, B2, C1, D1, C2, D2 = plant.matrices
+    try:  # cross terms and weights as they are (the identity and 0 under Assumption 3)
+        Pc = sla.solve_continuous_are(A, B2, C1.T @ C1, D1.T @ D1, s=C1.T @ D1)
+        Qk = sla.solve_continuous_are(A.T, C2.T, B1 @ B1.T, D2 @ D2.T, s=B1 @ D2.T)
     except (np.linalg.LinAlgError, ValueError):
         return False
     return bool(np.linalg.cond(Pc) < limit and np.linalg.cond(Qk) < limit)

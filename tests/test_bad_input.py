@@ -89,21 +89,33 @@ def test_undetectable_C2_names_the_mode():
     assert e.value.matrix == "(C2, A)"
 
 
-def test_orthogonality_violations_are_named():
-    with pytest.raises(pg.OrthogonalityError, match=r"3\(iii\)"):
+def test_orthogonality_is_reported_but_not_required():
+    """Assumption 3(iii)-(iv) fail here, but the plants are regular: Theorem 2 designs them."""
+    for kw in (plant_kwargs(D1=[[0.5], [1.0]]), plant_kwargs(D2=[[0.0, 2.0]])):
+        plant = pg.GeneralizedPlant(**kw)
+        assert not plant.assumptions().holds("3(iii)", "3(iv)")
+        res = pg.design(plant, pg.TargetPattern([[0.0]]), X=np.zeros((2, 1)), U=np.zeros((1, 1)))
+        assert res.method == "riccati"
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        (dict(D1=[[0.0], [0.0]]), r"matrix D1 has rank 0, not full column rank 1"),
+        (dict(D2=[[0.0, 0.0]]), r"matrix D2 has rank 0, not full row rank 1"),
+    ],
+)
+def test_singular_plants_are_named_by_the_riccati_route(kw, match):
+    plant = pg.GeneralizedPlant(**plant_kwargs(**kw))
+    with pytest.raises(pg.errors.RankDeficiencyError, match=match) as e:
         pg.design(
-            pg.GeneralizedPlant(**plant_kwargs(D1=[[0.5], [1.0]])),
+            plant,
             pg.TargetPattern([[0.0]]),
             X=np.zeros((2, 1)),
             U=np.zeros((1, 1)),
+            method="riccati",
         )
-    with pytest.raises(pg.OrthogonalityError, match=r"3\(iv\)"):
-        pg.design(
-            pg.GeneralizedPlant(**plant_kwargs(D2=[[0.0, 2.0]])),
-            pg.TargetPattern([[0.0]]),
-            X=np.zeros((2, 1)),
-            U=np.zeros((1, 1)),
-        )
+    assert e.value.matrix == kw.popitem()[0] and "method='lmi'" in str(e.value)
 
 
 def test_assumption_2i_stabilizability_of_B2x():

@@ -105,11 +105,15 @@ def test_separation_principle_fails_on_the_cart_pendulum():
     assert reg.cost > opt.cost  # Section V-C: the classical regulator is worse too
 
 
-def test_bad_kind_and_assumption_3(double_integrator):
+def test_bad_kind_regular_and_singular_plants(double_integrator):
     plant, pattern, X, U = double_integrator
     with pytest.raises(ValueError, match="unknown baseline kind"):
         pg.baseline(plant, pattern, X=X, U=U, kind="lqg")
     kw = {k: getattr(plant, k) for k in ("A", "B1", "B2", "C1", "C2", "D2")}
-    bad = pg.GeneralizedPlant(**kw, D1=[[0.5], [1.0]])
-    with pytest.raises(pg.OrthogonalityError):
+    odd = pg.GeneralizedPlant(**kw, D1=[[0.5], [1.0]])  # regular, D1ᵀC1 ≠ 0: accepted
+    opt = pg.design(odd, pattern, X=X, U=U)
+    sep = pg.baseline(odd, pattern, X=X, U=U, kind="separation")  # verified inside
+    assert sep.cost >= opt.cost * (1 - 1e-9)
+    bad = pg.GeneralizedPlant(**kw, D1=[[0.0], [0.0]])
+    with pytest.raises(pg.errors.RankDeficiencyError, match="D1"):
         pg.baseline(bad, pattern, X=X, U=U, kind="separation")

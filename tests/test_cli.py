@@ -102,7 +102,6 @@ MALFORMED = [
     (json.dumps({**cart_spec(), "B3": [[0]]}), r"unknown key"),
     (json.dumps({**cart_spec(), "A": [[0, 1], [2, 3]]}), r"matrix B1 has 4 rows, expected 2"),
     (json.dumps({**cart_spec(), "Lam": [[-1.0]]}), r"Assumption 1 fails"),
-    (json.dumps({**cart_spec(), "D2": [[0.0, 2.0]]}), r"Assumption 3\(iv\)"),
     (json.dumps({**cart_spec(), "C2": [[0.0, 1.0, 0.0, 0.0]]}), r"Assumption 2\(ii\).*detectable"),
     (json.dumps({**cart_spec(), "X": [[1.0] * 4] * 4}), r"Assumption 2\(i\).*\(9\)"),
     (json.dumps({k: v for k, v in cart_spec().items() if k != "U"}), r"give both X and U"),

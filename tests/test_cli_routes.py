@@ -67,11 +67,14 @@ def test_lmi_route_takes_a_plant_without_assumption_3(tmp_path, capsys):
     pytest.importorskip("cvxpy")
     spec = cart_spec("v", D1=[[0.3], [0.0], [0.0], [0.0], [2.0]])  # D1ᵀC1 ≠ 0, D1ᵀD1 ≠ 1
     path = write(tmp_path, spec)
-    code, _, err = run(capsys, "design", path, "--json")
-    assert code == 2 and "3(iii)" in err and "method='lmi'" in err
+    code, out, _ = run(capsys, "design", path, "--json")  # auto: a regular plant, Theorem 2
+    assert code == 0
+    riccati = json.loads(out)
+    assert riccati["method"] == "riccati"
     code, out, _ = run(capsys, "design", path, "--method", "lmi", "--json")
     assert code == 0
     data = json.loads(out)
+    assert data["cost"] == pytest.approx(riccati["cost"], rel=1e-6)
     plant, pattern = spec_plant(spec)
     ctrl = {k: data["controller"][k] for k in "ABCD"}
     tc = pg.transient_cost(plant, pattern, ctrl, X=spec["X"])

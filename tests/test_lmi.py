@@ -192,9 +192,9 @@ def test_plants_without_assumption_3_are_optimal(seed, n, nu, ny, kind):
     assume(riccati_conditioning(plant) < COND_MAX)
     failing = {c.label for c in plant.assumptions(X).failures()}
     assert {"3(iii)", "3(iv)"} <= failing  # the test is about such plants
-    with pytest.raises(pg.OrthogonalityError):
-        pg.design(plant, pattern, X=X, U=U)  # Theorem 2 refuses them
+    riccati = pg.design(plant, pattern, X=X, U=U, method="riccati")  # regular: Theorem 2
     res = pg.design(plant, pattern, X=X, U=U, method="lmi")
+    assert riccati.cost == pytest.approx(res.cost, rel=1e-5)  # two routes, one optimum
     tc = pg.transient_cost(plant, pattern, res.controller, X=X)
     assert tc.admissible, tc.reason
     assert tc.cost == pytest.approx(res.details["lmi_objective"], rel=1e-5)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -22,6 +23,7 @@ from patterngen.design.state_feedback import (
     controller_49,
     full_information,
     full_information_plant,
+    optimal_Y,
     state_feedback_plant,
 )
 from patterngen.examples import double_integrator as sliding_block
@@ -142,11 +144,28 @@ def test_ignores_C2_and_D2_and_takes_x_as_input(double_integrator):
     assert b.controller.state_labels == ["eta[0]"]
 
 
-def test_needs_assumption_3iii(double_integrator):
+def test_regular_D1_equals_the_rescaled_plant(double_integrator):
+    """D1ᵀD1 = 4 and a cross term: the same problem as the plant rescaled by hand."""
+    plant, pattern, X, U = double_integrator
+    kw = {k: getattr(plant, k) for k in ("A", "B1", "C2", "D2")}
+    C1 = np.array([[1.0, 0.0], [0.3, 0.0]])  # z₂ = 0.3 x₁ + 2u: D1ᵀC1 ≠ 0, D1ᵀD1 = 4
+    odd = pg.GeneralizedPlant(**kw, B2=plant.B2, C1=C1, D1=[[0.0], [2.0]])
+    res = pg.design(odd, pattern, X=X, U=U, method="state-feedback")
+    # scipy's CARE with R and S given directly (no normalization), then Corollary 1's 𝒫ₓ
+    P = sla.solve_continuous_are(
+        plant.A, plant.B2, odd.C1.T @ odd.C1, odd.D1.T @ odd.D1, s=odd.C1.T @ odd.D1
+    )
+    _, Px = optimal_Y(P, X)
+    assert res.cost == pytest.approx(float(np.sum(odd.B1 * (Px @ odd.B1))), rel=1e-10)
+    tc = pg.transient_cost(state_feedback_plant(odd), pattern, res.controller, X=X)
+    assert tc.cost == pytest.approx(res.cost, rel=1e-8)
+
+
+def test_needs_a_full_column_rank_D1(double_integrator):
     plant, pattern, X, U = double_integrator
     kw = {k: getattr(plant, k) for k in ("A", "B1", "B2", "C1", "C2", "D2")}
-    bad = pg.GeneralizedPlant(**kw, D1=[[0.0], [2.0]])
-    with pytest.raises(pg.OrthogonalityError, match=r"3\(iii\)"):
+    bad = pg.GeneralizedPlant(**kw, D1=[[0.0], [0.0]])
+    with pytest.raises(pg.errors.RankDeficiencyError, match=r"D1 has rank 0"):
         pg.design(bad, pattern, X=X, U=U, method="state-feedback")
 
 

@@ -99,7 +99,7 @@ def result_to_json(res: DesignResult) -> dict:
 
 
 def _cmd_design(args) -> int:
-    if args.baseline is not None and args.method != "riccati":
+    if args.baseline is not None and args.method not in ("auto", "riccati"):
         raise _UsageError(
             f"--baseline {args.baseline} cannot be combined with --method {args.method}: "
             "a baseline is a fixed (non-optimal) controller of the form (48)"
@@ -271,7 +271,13 @@ def build_parser() -> argparse.ArgumentParser:
         "spec",
         help="JSON or TOML file with A, B1, B2, C1, D1, C2, D2, Lam and either X, U or Cp, Dp, Pi",
     )
-    d.add_argument("--method", default="riccati", choices=METHODS)
+    d.add_argument(
+        "--method",
+        default="auto",
+        choices=METHODS,
+        help="auto (default): Theorem 2 for every regular plant (D1 full column rank, D2 full "
+        "row rank), the LMI route for a small singular one",
+    )
     d.add_argument(
         "--baseline",
         choices=tuple(BASELINES),

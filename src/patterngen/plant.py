@@ -26,6 +26,9 @@ from .linalg.structure import Mode, UnstableSubspaces
 __all__ = ["AssumptionCheck", "AssumptionReport", "GeneralizedPlant"]
 
 ORTHOGONALITY_RTOL = 1e-9
+#: A singular value of D1 (D2) below this fraction of the largest makes the plant singular
+#: (not regular): the Riccati route then does not apply.
+REGULAR_RTOL = 1e-10
 
 
 @dataclass(frozen=True, eq=False)
@@ -298,15 +301,21 @@ class GeneralizedPlant:
 
     @cached_property
     def _base_checks(self) -> tuple[AssumptionCheck, ...]:
-        A, n, nu, ny = self._subspaces, self.n, self.n_u, self.n_y
+        A = self._subspaces
+        return (
+            _detectable("2(ii)", "(C2, A)", self.C2, A),
+            *self._checks_3i(),
+            _stabilizable("3(ii)", "(A, B2)", A, self.B2),
+            _detectable("3(ii)", "(C2, A)", self.C2, A),
+            *self._orthogonality,
+        )
+
+    @cached_property
+    def _orthogonality(self) -> tuple[AssumptionCheck, AssumptionCheck]:
+        n, nu, ny = self.n, self.n_u, self.n_y
         C1D1 = np.hstack([self.C1, self.D1])
         B1D2 = np.hstack([self.B1.T, self.D2.T])
         return (
-            _detectable("2(ii)", "(C2, A)", self.C2, A),
-            _stabilizable("3(i)", "(A, B1)", A, self.B1),
-            _detectable("3(i)", "(C1, A)", self.C1, A),
-            _stabilizable("3(ii)", "(A, B2)", A, self.B2),
-            _detectable("3(ii)", "(C2, A)", self.C2, A),
             _orthogonal(
                 "3(iii)",
                 "D1ᵀ[C1 D1] = [0 I]",
@@ -324,6 +333,41 @@ class GeneralizedPlant:
                 np.linalg.norm(self.D2) * np.linalg.norm(B1D2),
             ),
         )
+
+    def _checks_3i(self) -> tuple[AssumptionCheck, AssumptionCheck]:
+        """Assumption 3(i), for a regular plant on the pairs that its Riccati equations see.
+
+        With cross terms, the LQR equation is that of ``(Ã_c, B2, C̃1)`` with
+        ``Ã_c = A − B2R_u⁻¹D1ᵀC1``, ``C̃1 = (I − D1R_u⁻¹D1ᵀ)C1``, ``R_u = D1ᵀD1``, and the
+        Kalman equation that of ``(Ã_f, B̃1, C2)`` with ``Ã_f = A − B1D2ᵀR_y⁻¹C2``,
+        ``B̃1 = B1(I − D2ᵀR_y⁻¹D2)``, ``R_y = D2D2ᵀ``. Under Assumption 3(iii)–(iv) these
+        are (A, B1) and (C1, A), the paper's 3(i), and are checked as such; a singular
+        plant's 3(i) is also reported as the paper states it.
+        """
+        A, D1, D2 = self._subspaces, self.D1, self.D2
+        ortho_u, ortho_y = (c.holds for c in self._orthogonality)
+        if ortho_y or not _full_rank(D2, self.n_y):
+            kal = _stabilizable("3(i)", "(A, B1)", A, self.B1)
+        else:
+            G = np.linalg.solve(D2 @ D2.T, np.hstack([self.C2, D2]))  # R_y⁻¹[C2 D2]
+            Af = self.A - self.B1 @ D2.T @ G[:, : self.n]
+            Bf = self.B1 - self.B1 @ D2.T @ G[:, self.n :]
+            pair = "(A − B1D2ᵀR_y⁻¹C2, B1(I − D2ᵀR_y⁻¹D2))"
+            kal = _stabilizable("3(i)", pair, UnstableSubspaces(Af), Bf)
+        if ortho_u or not _full_rank(D1, self.n_u):
+            lqr = _detectable("3(i)", "(C1, A)", self.C1, A)
+        else:
+            H = np.linalg.solve(D1.T @ D1, D1.T @ self.C1)  # R_u⁻¹D1ᵀC1
+            Ac = self.A - self.B2 @ H
+            Cc = self.C1 - D1 @ H
+            pair = "((I − D1R_u⁻¹D1ᵀ)C1, A − B2R_u⁻¹D1ᵀC1)"
+            lqr = _detectable("3(i)", pair, Cc, UnstableSubspaces(Ac))
+        return kal, lqr
+
+
+def _full_rank(M: np.ndarray, want: int) -> bool:
+    s = np.linalg.svd(M, compute_uv=False)
+    return s.size == want and bool(s[-1] > REGULAR_RTOL * s[0])
 
 
 @dataclass(frozen=True)

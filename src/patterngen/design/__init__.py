@@ -5,13 +5,16 @@ Routes register in ``_ROUTES``; :func:`baseline` builds the non-optimal comparis
 
 from __future__ import annotations
 
+from ..errors import RankDeficiencyError
+from ..normalize import is_regular, require_regular
 from .baselines import baseline
+from .common import check_types
 from .lmi import design_lmi
 from .result import DesignResult
 from .riccati import design_riccati, varrho
 from .state_feedback import design_state_feedback
 
-__all__ = ["METHODS", "DesignResult", "baseline", "design", "varrho"]
+__all__ = ["METHODS", "DesignResult", "baseline", "choose_method", "design", "varrho"]
 
 #: method name → route ``f(plant, pattern, X, U, *, verify, **options) -> DesignResult``.
 _ROUTES = {
@@ -19,11 +22,48 @@ _ROUTES = {
     "lmi": design_lmi,
     "state-feedback": design_state_feedback,
 }
-METHODS = tuple(_ROUTES)
+METHODS = ("auto", *_ROUTES)
+#: Largest n for which ``method="auto"`` sends a singular plant to the LMI route.
+AUTO_LMI_MAX_N = 12
+#: The options each route takes.
+_OPTIONS = {
+    "riccati": {"riccati_backend"},
+    "lmi": {"gap_rtol", "solver_options"},
+    "state-feedback": {"riccati_backend"},
+}
+
+
+def choose_method(plant) -> str:
+    """The route ``method="auto"`` takes for ``plant``.
+
+    ``"riccati"`` (Theorem 2, two Riccati solves) for every regular plant — D1 of full
+    column rank and D2 of full row rank —, whatever its weights and cross terms. A singular
+    plant goes to ``"lmi"`` (Theorem 1) when cvxpy and clarabel are installed and
+    ``n ≤ AUTO_LMI_MAX_N``; otherwise the RankDeficiencyError of the Riccati route is
+    raised, naming the singular matrix, with the reason the LMI route was not taken.
+    """
+    if is_regular(plant):
+        return "riccati"
+    try:
+        import clarabel  # noqa: F401
+        import cvxpy  # noqa: F401
+    except ImportError:
+        why = "the LMI route needs cvxpy and clarabel: pip install 'patterngen[lmi]'"
+    else:
+        if plant.n <= AUTO_LMI_MAX_N:
+            return "lmi"
+        why = f"n = {plant.n} exceeds the LMI route's limit n ≤ {AUTO_LMI_MAX_N} for 'auto'"
+    try:
+        require_regular(plant)
+    except RankDeficiencyError as e:
+        raise RankDeficiencyError(
+            f"{e} ({why})", assumption=e.assumption, matrix=e.matrix
+        ) from None
+    raise AssertionError("unreachable: the plant is singular")  # pragma: no cover
 
 
 def design(
-    plant, pattern, X=None, U=None, *, method: str = "riccati", verify: str = "structure", **options
+    plant, pattern, X=None, U=None, *, method: str = "auto", verify: str = "structure", **options
 ) -> DesignResult:
     """Design the optimal pattern-generation controller for ``plant`` and ``pattern``.
 
@@ -36,10 +76,15 @@ def design(
     X, U : (n, r), (n_u, r) array_like, optional
         A solution of the regulator equation (9). When omitted, (9) is solved from the
         pattern's Π and the plant's (Cp, Dp), and the minimum-‖U‖_F solution is used.
-    method : {"riccati", "lmi", "state-feedback"}
-        ``"riccati"``: Theorem 2 (needs Assumption 3). ``"lmi"``: Theorem 1, for plants
-        without Assumption 3 (needs the ``lmi`` extra, cvxpy and clarabel); see
-        :func:`patterngen.design.lmi.design_lmi` for its fields and accuracy.
+    method : {"auto", "riccati", "lmi", "state-feedback"}
+        ``"auto"`` (default): :func:`choose_method` — Theorem 2 for every regular plant,
+        Theorem 1 for a small singular one; ``result.method`` says which ran.
+        ``"riccati"``: Theorem 2 for a regular plant (D1 of full column rank, D2 of full
+        row rank; Assumption 3(iii)–(iv) is not needed, see
+        :mod:`patterngen.design.riccati`), strict: a singular plant raises
+        RankDeficiencyError. ``"lmi"``: Theorem 1 (needs the ``lmi`` extra, cvxpy and
+        clarabel; its time grows like n⁶); see :func:`patterngen.design.lmi.design_lmi`
+        for its fields and accuracy.
         ``"state-feedback"``: Corollary 1, y = x (the plant's C2, D2 are ignored and the
         controller's input is x); see :mod:`patterngen.design.state_feedback`.
     verify : {"structure", "full"}
@@ -78,7 +123,15 @@ def design(
     >>> result.controller.nstates
     3
     """
-    route = _ROUTES.get(method)
-    if route is None:
+    if method not in METHODS:
         raise ValueError(f"unknown design method {method!r}; choose one of {METHODS}")
-    return route(plant, pattern, X, U, verify=verify, **options)
+    if method == "auto":
+        check_types(plant, pattern)
+        method = choose_method(plant)
+        stray = sorted(set(options) - _OPTIONS[method])
+        if stray:
+            raise ValueError(
+                f"option(s) {stray} do not apply to the {method!r} route, which "
+                "method='auto' chose for this plant; pass method= explicitly"
+            )
+    return _ROUTES[method](plant, pattern, X, U, verify=verify, **options)

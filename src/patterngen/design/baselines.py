@@ -19,7 +19,8 @@ the dual regulator equation (25), so they are admissible and their cost is ϱ(Y,
   form of :func:`~patterngen.design.state_feedback.optimal_Y`. The paper's point: this is
   not optimal in general, so the separation principle fails.
 
-Both need Assumption 3, like Theorem 2.
+Both take every regular plant, like Theorem 2 (:mod:`patterngen.design.riccati`): the
+gains are the cross-term gains of :mod:`patterngen.design.h2`, in the user's signals.
 """
 
 from __future__ import annotations
@@ -29,11 +30,12 @@ import numpy as np
 from .._arrays import frozen
 from ..analysis.transient import transient_cost
 from ..errors import VerificationError
-from ..linalg.riccati import care
 from ..linalg.sylvester import PatternSylvester
+from ..normalize import regular_form
 from ..regulator import dual_regulator_residual
 from .common import check_types, resolve_xu
 from .controller import controller_48
+from .h2 import riccati_pair
 from .result import DesignResult
 from .riccati import varrho
 from .state_feedback import optimal_Y
@@ -56,7 +58,7 @@ def baseline(
     Parameters
     ----------
     plant : GeneralizedPlant
-        Must satisfy Assumption 3.
+        A regular plant (D1 of full column rank, D2 of full row rank).
     pattern : TargetPattern
     X, U : (n, r), (n_u, r) array_like, optional
         As in :func:`patterngen.design`.
@@ -97,11 +99,11 @@ def baseline(
         raise ValueError(f"unknown baseline kind {kind!r}; choose one of {tuple(KINDS)}")
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
-    plant.assumptions().require("3", "2(ii)")
-    A, B1, B2, C1, C2, Lam = plant.A, plant.B1, plant.B2, plant.C1, plant.C2, pattern.Lam
-    lqr = care(A, B2, C1.T @ C1, name="Riccati equation (47) for 𝒫")
-    kal = care(A.T, C2.T, B1 @ B1.T, name="Riccati equation (47) for 𝒬")
-    P, K, Q, F = lqr.P, lqr.K, kal.P, kal.K.T  # 𝒦 = −B2ᵀ𝒫, 𝓕 = −𝒬C2ᵀ
+    form = regular_form(plant)  # RankDeficiencyError for a singular plant
+    plant.assumptions().require("3(i)", "3(ii)", "2(ii)")
+    A, C2, Lam = plant.A, plant.C2, pattern.Lam
+    pair = riccati_pair(plant, form=form)
+    P, K, Q, F = pair.P, pair.K, pair.Q, pair.F  # the cross-term gains, user signals
     X, U, reg = resolve_xu(plant, pattern, X, U, K=K)
     plant.assumptions(X).require("2(i)")
     if kind == "regulator":
@@ -117,7 +119,7 @@ def baseline(
     tc = transient_cost(plant, pattern, controller, X=X)
     if tc.cost is None or not np.isfinite(tc.cost):
         raise VerificationError(f"the {kind} baseline failed transient_cost: {tc.reason}")
-    h2 = float(np.sum(B1 * (P @ B1)) + np.sum(K * (K @ Q)))  # ϱ(0, 0)
+    h2 = pair.cost_h2  # ϱ(0, 0)
     scale = max(h2, abs(primal), np.finfo(float).tiny)
     gap = max(abs(tc.cost - primal), abs(primal - dual)) / scale
     if gap > COST_RTOL:
@@ -126,8 +128,8 @@ def baseline(
             f"disagrees with transient_cost {tc.cost:.10g} (relative {gap:.1e})"
         )
     residuals = {
-        "riccati_P": lqr.residual,
-        "riccati_Q": kal.residual,
+        "riccati_P": pair.lqr.residual,
+        "riccati_Q": pair.kal.residual,
         **reg,
         "dual_regulator": dual_regulator_residual(A, C2, Lam, Y, V),
         "cost_independent": gap,

@@ -2,12 +2,23 @@
 
 Ludeke & Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Theorem 2 and Appendix D.
 
-1. The LQR and Kalman Riccati equations (47) give 𝒫, 𝒦 = −B2ᵀ𝒫 and 𝒬, 𝓕 = −𝒬C2ᵀ.
+Theorem 2 is stated under Assumption 3; this route solves it for every *regular* plant
+(D1 of full column rank, D2 of full row rank), of which Assumption 3 is the special case:
+
+0. Normalize u and y exactly (:mod:`patterngen.normalize`): ``D1ᵀD1 = I``, ``D2D2ᵀ = I``,
+   cross terms ``D1ᵀC1``, ``B1D2ᵀ`` kept. Plants that satisfy Assumption 3 are not touched.
+1. The LQR and Kalman Riccati equations (47) with the cross terms (Lemma 5's form,
+   :mod:`patterngen.design.h2`) give 𝒫, 𝒦 = −(B2ᵀ𝒫 + D1ᵀC1) and 𝒬, 𝓕 = −(𝒬C2ᵀ + B1D2ᵀ).
 2. (Y, V) minimizes the convex quadratic ϱ(Y, V) subject to (25). Following SPEC-NOTES §3
    we substitute Ṽ = Y𝓕 − V, so that (25) reads ``Y(A + 𝓕C2) − ΛY = ṼC2`` and fixes Y
    from Ṽ even when spec(A) ∩ spec(Λ) ≠ ∅; ϱ is then an unconstrained least-squares
-   problem in the r·n_y entries of Ṽ.
-3. The controller is (48).
+   problem in the r·n_y entries of Ṽ (:mod:`patterngen.design.vtilde`, which also says
+   why ϱ and (48) keep their form with cross terms).
+3. The controller is (48), assembled in the user's signals.
+
+Every field of the result (𝒦, 𝓕, Y, V, Ṽ, W, the controller, the residuals of (9) and
+(25)) is in the user's own signals u and y; the Riccati residuals are those of the
+normalized equations (the same 𝒫 and 𝒬).
 
 The cost of a design is that of the two Riccati solves plus O(r n³) (r LU factorizations
 and an ordered Schur form of A for the assumption checks) and O(r² n_y n²); memory is O(n²).
@@ -18,17 +29,17 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-import scipy.linalg as sla
-from scipy.linalg import lapack
 
 from .._arrays import frozen
 from ..analysis.transient import transient_cost
 from ..errors import ConditioningWarning, VerificationError
-from ..linalg.riccati import care
-from ..regulator import dual_regulator_basis, dual_regulator_residual
+from ..normalize import regular_form
+from ..regulator import dual_regulator_residual
 from .common import check_types, resolve_xu
 from .controller import controller_48
+from .h2 import riccati_pair
 from .result import DesignResult
+from .vtilde import VtildeProblem, varrho_normalized
 
 __all__ = ["design_riccati", "varrho"]
 
@@ -44,22 +55,23 @@ FRAGILE_GAIN = 1e4
 def varrho(plant, X, U, Y, V, P, Q) -> tuple[float, float]:
     """Both expressions of Theorem 2's cost ϱ(Y, V): ``(primal, dual)``.
 
-    primal = tr(𝒫 B_o B_oᵀ + 𝒬 K_oᵀ K_o),  K_o = 𝒦T + UY,
-    dual   = tr(𝒬 C_oᵀ C_o + 𝒫 F_o F_oᵀ),  F_o = XV + T𝓕,
-    with T = I − XY, B_o = T B1 − X V D2, C_o = C1 T − D1 U Y (38). They agree whenever
-    (Y, V) solves (25) and 𝒫, 𝒬 solve (47).
+    primal = tr(𝒫 B_o B_oᵀ + 𝒬 K_oᵀ R_u K_o),  K_o = 𝒦T + UY,
+    dual   = tr(𝒬 C_oᵀ C_o + 𝒫 F_o R_y F_oᵀ),  F_o = XV + T𝓕,
+    with T = I − XY, B_o = T B1 − X V D2, C_o = C1 T − D1 U Y (38), R_u = D1ᵀD1,
+    R_y = D2D2ᵀ and the cross-term gains 𝒦 = −R_u⁻¹(B2ᵀ𝒫 + D1ᵀC1),
+    𝓕 = −(𝒬C2ᵀ + B1D2ᵀ)R_y⁻¹; all in the user's signals, for any regular plant (under
+    Assumption 3, R_u = I, R_y = I and this is Theorem 2's formula as printed). They agree
+    whenever (Y, V) solves (25) and 𝒫, 𝒬 solve (47).
     """
-    B1, B2, C1, D1, C2, D2 = plant.B1, plant.B2, plant.C1, plant.D1, plant.C2, plant.D2
-    K = -B2.T @ P
-    F = -Q @ C2.T
-    T = np.eye(plant.n) - X @ Y  # (38)
-    Bo = T @ B1 - X @ V @ D2  # (38)
-    Co = C1 @ T - D1 @ U @ Y  # (38)
-    Ko = K @ T + U @ Y  # Theorem 2
-    Fo = X @ V + T @ F  # Theorem 2
-    primal = np.sum((P @ Bo) * Bo) + np.sum((Ko @ Q) * Ko)
-    dual = np.sum((Co @ Q) * Co) + np.sum((P @ Fo) * Fo)
-    return float(primal), float(dual)
+    form = regular_form(plant)
+    p = form.plant
+    X, U, Y, V = (np.asarray(M, dtype=float) for M in (X, U, Y, V))
+    S_c, S_f = form.cross_terms
+    K = -p.B2.T @ P if S_c is None else -(p.B2.T @ P + S_c.T)  # 𝒦' (normalized)
+    F = -Q @ p.C2.T if S_f is None else -(Q @ p.C2.T + S_f)  # 𝓕' (normalized)
+    if not form.exact:
+        U, V = form.S_u_inv @ U, V @ form.S_y_inv  # U' = S_u⁻¹U, V' = V S_y⁻¹
+    return varrho_normalized(p.B1, p.C1, p.D1, p.D2, X, U, Y, V, P, Q, K, F)
 
 
 def design_riccati(
@@ -71,37 +83,36 @@ def design_riccati(
     verify: str = "structure",
     riccati_backend: str = "auto",
 ) -> DesignResult:
-    """Theorem 2 design; see :func:`patterngen.design` for the parameters."""
+    """Theorem 2 design for a regular plant; see :func:`patterngen.design` for the parameters."""
     check_types(plant, pattern)
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
-    report = plant.assumptions()
-    report.require("3", "2(ii)")
-    A, B1, B2, C1, C2, D2 = plant.A, plant.B1, plant.B2, plant.C1, plant.C2, plant.D2
-    lqr = care(A, B2, C1.T @ C1, backend=riccati_backend, name="Riccati equation (47) for 𝒫")
-    kal = care(A.T, C2.T, B1 @ B1.T, backend=riccati_backend, name="Riccati equation (47) for 𝒬")
-    P, K = lqr.P, lqr.K  # 𝒦 = −B2ᵀ𝒫
-    Q, F = kal.P, kal.K.T  # 𝓕 = −𝒬C2ᵀ
-    X, U, reg = resolve_xu(plant, pattern, X, U, K=K)
+    form = regular_form(plant)  # RankDeficiencyError for a singular plant
+    plant.assumptions().require("3(i)", "3(ii)", "2(ii)")
+    pair = riccati_pair(plant, backend=riccati_backend, form=form)
+    X, U, reg = resolve_xu(plant, pattern, X, U, K=pair.K)
     plant.assumptions(X).require("2(i)")
 
-    Vt, opt = _optimal_vtilde(plant, pattern, X, U, P, K, Q, F)
-    Yb = opt.pop("_basis")
-    Y = np.tensordot(Vt.ravel(), Yb, 1)
-    V = Y @ F - Vt  # Ṽ = Y𝓕 − V (SPEC-NOTES §3)
-    primal, dual = varrho(plant, X, U, Y, V, P, Q)
-    h2 = float(np.sum(B1 * (P @ B1)) + np.sum(K * (K @ Q)))  # ϱ(0, 0), the LQG cost
+    p, P, Q = form.plant, pair.P, pair.Q
+    K, F = pair.K_n, pair.F_n  # 𝒦', 𝓕' (normalized signals)
+    Un = U if form.exact else form.S_u_inv @ U  # U' = S_u⁻¹U
+    sol = VtildeProblem(p.A, p.B1, p.C2, p.D2, pattern.Lam, P, K, Q, F).solve(X, Un)
+    Y = sol.Y
+    Vn = Y @ F - sol.Vtilde  # Ṽ = Y𝓕 − V (SPEC-NOTES §3)
+    primal, dual = varrho_normalized(p.B1, p.C1, p.D1, p.D2, X, Un, Y, Vn, P, Q, K, F)
+    Vt, V = (sol.Vtilde, Vn) if form.exact else (sol.Vtilde @ form.S_y, Vn @ form.S_y)
+    h2 = pair.cost_h2  # ϱ(0, 0), the LQG cost
     ref = max(abs(primal), abs(dual), h2, np.finfo(float).tiny)  # scale of cost errors
     residuals = {
-        "riccati_P": lqr.residual,
-        "riccati_Q": kal.residual,
+        "riccati_P": pair.lqr.residual,
+        "riccati_Q": pair.kal.residual,
         **reg,
-        "dual_regulator": dual_regulator_residual(A, C2, pattern.Lam, Y, V),
-        "optimality": opt["stationarity"],
+        "dual_regulator": dual_regulator_residual(plant.A, plant.C2, pattern.Lam, Y, V),
+        "optimality": sol.stationarity,
         "cost_primal_dual": abs(primal - dual) / ref,
-        "cost_least_squares": abs(opt["objective"] - primal) / ref,
+        "cost_least_squares": abs(sol.objective - primal) / ref,
     }
-    gain = float(np.linalg.norm(Vt)) / max(1.0, float(np.linalg.norm(F)))
+    gain = float(np.linalg.norm(sol.Vtilde)) / max(1.0, float(np.linalg.norm(F)))
     fragile = gain > FRAGILE_GAIN
     why = (
         f"; the optimum needs a generator gain ‖Ṽ‖ = {gain:.1e} ‖𝓕‖ (γ* ≈ {primal:.3g} "
@@ -111,9 +122,9 @@ def design_riccati(
         else ""
     )
     _check(residuals, why)
-    controller = controller_48(plant, pattern, X, U, K, F, Vt)
+    controller = controller_48(plant, pattern, X, U, pair.K, pair.F, Vt)
     poles = np.concatenate(
-        [lqr.closed_loop_eigenvalues, pattern.eigenvalues(), kal.closed_loop_eigenvalues]
+        [pair.lqr.closed_loop_eigenvalues, pattern.eigenvalues(), pair.kal.closed_loop_eigenvalues]
     )
     details = {"cost_dual": dual, "cost_h2": h2, "generator_gain_ratio": gain}
     if verify == "full" or fragile:  # the algebra of Appendix D is not enough at such gains
@@ -141,8 +152,8 @@ def design_riccati(
                 stacklevel=3,
             )
     Ycl = np.hstack([Y, -Y, np.eye(pattern.r)])  # ρ = ξ + Y(x − x̂), Appendix D
-    W = Y @ B1 + V @ D2  # (31)
-    Z = C1 @ X + plant.D1 @ U  # (12)
+    W = Y @ plant.B1 + V @ plant.D2  # (31)
+    Z = plant.C1 @ X + plant.D1 @ U  # (12)
     return DesignResult(
         plant=plant,
         pattern=pattern,
@@ -157,8 +168,8 @@ def design_riccati(
         Z=frozen(Z),
         P=P,
         Q=Q,
-        K=K,
-        F=frozen(F),
+        K=pair.K,
+        F=frozen(pair.F),
         controller=controller,
         closed_loop_poles=frozen(poles),
         Y_cl=frozen(Ycl),
@@ -181,70 +192,3 @@ def _check(residuals: dict[str, float], why: str = "") -> None:
                 f"Theorem 2 self-check '{key}' failed: {residuals[key]:.2e} "
                 f"> {limit:.0e}; the design was not returned{why}"
             )
-
-
-def _optimal_vtilde(plant, pattern, X, U, P, K, Q, F):
-    """Minimize ϱ over Ṽ as the linear least-squares problem ϱ = c₀ + ‖J ṽ − b‖².
-
-    With Y = Y(Ṽ) linear, Δ := Y B_F − Ṽ D2 (B_F := B1 + 𝓕D2) and N := U − 𝒦X,
-    B_o = B1 − XΔ and K_o = 𝒦 + NY (Theorem 2 with V = Y𝓕 − Ṽ), so
-
-        tr(𝒫B_oB_oᵀ) = tr(B1ᵀ𝒫B1) − ‖c‖² + ‖L_xᵀΔ − c‖²,   L_xL_xᵀ = Xᵀ𝒫X, L_x c = Xᵀ𝒫B1,
-        tr(𝒬K_oᵀK_o) = tr(𝒦𝒬𝒦ᵀ) − ‖D‖² + ‖L_nᵀY L_q + D‖²,  L_nL_nᵀ = NᵀN, L_qL_qᵀ = 𝒬,
-                                                          L_n D = Nᵀ𝒦L_q.
-    """
-    B1, D2, C2, A = plant.B1, plant.D2, plant.C2, plant.A
-    r, ny = pattern.r, plant.n_y
-    m = r * ny
-    Yb = dual_regulator_basis(A, C2, pattern.Lam, F)  # (m, r, n): Y for Ṽ = E_ij
-    BF = B1 + F @ D2
-    N = U - K @ X
-    Lx, Lx_pinv = _psd_factor(X.T @ P @ X)
-    Ln, Ln_pinv = _psd_factor(N.T @ N)
-    Lq = _psd_factor_large(Q)
-    c = Lx_pinv @ (X.T @ P @ B1)
-    D = Ln_pinv @ (N.T @ K @ Lq)
-    E = np.zeros((m, r, plant.n_w))
-    for i in range(r):
-        E[i * ny : (i + 1) * ny, i, :] = D2  # Ṽ D2 for Ṽ = E_ij
-    Delta = Yb @ BF - E
-    J1 = np.einsum("rk,mrw->mkw", Lx, Delta).reshape(m, -1)
-    J2 = np.einsum("rk,mrq->mkq", Ln, Yb @ Lq).reshape(m, -1)
-    J = np.hstack([J1, J2]).T
-    b = np.concatenate([c.ravel(), -D.ravel()])
-    const = (
-        np.sum(B1 * (P @ B1)) - c.ravel() @ c.ravel() + np.sum(K * (K @ Q)) - D.ravel() @ D.ravel()
-    )
-    if J.shape[0] == 0 or not np.any(J):
-        v = np.zeros(m)
-    else:
-        v, *_ = sla.lstsq(J, b, lapack_driver="gelsd")
-    res = J @ v - b
-    grad = J.T @ res
-    scale = np.linalg.norm(J) * (np.linalg.norm(J) * np.linalg.norm(v) + np.linalg.norm(b))
-    info = {
-        "objective": float(const + res @ res),
-        "stationarity": float(np.linalg.norm(grad) / scale) if scale > 0 else 0.0,
-        "_basis": Yb,
-    }
-    return v.reshape(r, ny), info
-
-
-def _psd_factor(M):
-    """``L`` (k columns) with ``M = L Lᵀ`` for a small PSD M, and the pseudo-inverse of L."""
-    w, E = np.linalg.eigh((M + M.T) / 2)
-    keep = w > max(w.max(initial=0.0), 0.0) * M.shape[0] * 1e-14
-    L = E[:, keep] * np.sqrt(w[keep])
-    return L, (E[:, keep] / np.sqrt(w[keep])).T
-
-
-def _psd_factor_large(M):
-    """``L`` with ``M = L Lᵀ`` for a large PSD M, by pivoted Cholesky (LAPACK ?pstrf)."""
-    n = M.shape[0]
-    c, piv, rank, info = lapack.dpstrf((M + M.T) / 2, lower=1)
-    if info < 0:
-        raise VerificationError(f"pivoted Cholesky of 𝒬 failed (info = {info})")
-    L = np.tril(c)[:, :rank]
-    out = np.zeros((n, rank))
-    out[piv - 1] = L
-    return out

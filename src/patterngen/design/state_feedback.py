@@ -6,8 +6,11 @@ Section IV-B.
 The measurement is the state, ``y = x``: only ``(A, B1, B2, C1, D1)`` of the plant and
 ``(X, U)`` are used; the plant's ``C2`` and ``D2`` are ignored. The returned controller
 is a ``StateSpace`` from x to u. It is verified on the plant with ``C2 = I``, ``D2 = 0``
-(:func:`state_feedback_plant`). Assumption 3(iii), ``D1ᵀ[C1 D1] = [0 I]``, is needed, as
-for Theorem 2, and so are (A, B2) stabilizable and (C1, A) detectable.
+(:func:`state_feedback_plant`). D1 must have full column rank (a regular plant's input
+channel); with ``D1ᵀD1 ≠ I`` or ``D1ᵀC1 ≠ 0`` the LQR equation is solved with
+``R_u = D1ᵀD1`` and the cross term ``C1ᵀD1``, so 𝒦 = −R_u⁻¹(B2ᵀ𝒫 + D1ᵀC1) and 𝒫 is still
+the observability Gramian of (C1 + D1𝒦, A + B2𝒦), which is all the argument below uses.
+(A, B2) must be stabilizable and Assumption 3(i)'s LQR pair detectable.
 
 **The rank-deficient case.** Corollary 1 writes ``Y = (Xᵀ𝒫X)⁻¹Xᵀ𝒫``, which needs
 ``Xᵀ𝒫X`` invertible; it is singular for Table I's patterns with a zero column in X. From
@@ -31,8 +34,8 @@ The bound is attained, not only approached: with ``ξ = Yx − η`` the controll
     ξ̇ = Λξ + Y B1 w,   χ̇ = (A + B2𝒦)χ + T B1 w,   z = (C1 + D1𝒦)χ + Z ξ,   χ = x − Xξ,
 
 (using ``AX + B2U = XΛ``, ``V = ΛY − YA``), so 𝔉_s = (C1 + D1𝒦)(sI − A − B2𝒦)⁻¹TB1 and
-γ = tr((TB1)ᵀ𝒫(TB1)), 𝒫 being the observability Gramian of (C1 + D1𝒦, A + B2𝒦) under
-Assumption 3(iii). No step used the invertibility of Y X, T or Xᵀ𝒫X.
+γ = tr((TB1)ᵀ𝒫(TB1)), 𝒫 being the observability Gramian of (C1 + D1𝒦, A + B2𝒦). No step
+used the invertibility of Y X, T or Xᵀ𝒫X.
 
 The controller of Corollary 1 (η-form) and its full-information form:
 
@@ -49,8 +52,9 @@ import scipy.linalg as sla
 
 from .._arrays import frozen
 from ..analysis.transient import transient_cost
-from ..errors import VerificationError
+from ..errors import DetectabilityError, VerificationError
 from ..linalg.riccati import care
+from ..normalize import require_regular
 from ..plant import GeneralizedPlant
 from ..regulator import dual_regulator_residual
 from .common import check_types, resolve_xu
@@ -141,12 +145,15 @@ def design_state_feedback(
     X, U, reg = resolve_xu(plant, pattern, X, U)
     sf = state_feedback_plant(plant)
     report = sf.assumptions(X)
+    require_regular(plant, which=("D1",))
     for check in report.checks:  # what y = x needs; C2, D2 of the plant are not used
-        if check.matrix in ("(A, B2)", "(C1, A)", "D1", "(A, [B2, −X])"):
+        lqr_3i = check.label == "3(i)" and check.error is DetectabilityError
+        if lqr_3i or check.matrix in ("(A, B2)", "(A, [B2, −X])"):
             check.raise_if_failed()
     A, B1, B2, C1, D1, Lam = plant.A, plant.B1, plant.B2, sf.C1, sf.D1, pattern.Lam
-    lqr = care(A, B2, C1.T @ C1, backend=riccati_backend, name="Riccati equation (47) for 𝒫")
-    P, K = lqr.P, lqr.K  # 𝒦 = −B2ᵀ𝒫
+    R, S = (None, None) if report.holds("3(iii)") else (D1.T @ D1, C1.T @ D1)
+    lqr = care(A, B2, C1.T @ C1, R, S, backend=riccati_backend, name="Riccati equation (47) for 𝒫")
+    P, K = lqr.P, lqr.K  # 𝒦 = −R_u⁻¹(B2ᵀ𝒫 + D1ᵀC1), = −B2ᵀ𝒫 under Assumption 3(iii)
     Y, Px = optimal_Y(P, X)
     V = Lam @ Y - Y @ A  # Corollary 1: V := ΛY − YA, i.e. (25) with C2 = I
     cost = float(np.sum(B1 * (Px @ B1)))  # γ* = tr(B1ᵀ𝒫ₓB1) ≥ 0 (𝒫ₓ ⪰ 0 by construction)
