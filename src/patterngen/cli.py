@@ -95,7 +95,36 @@ def result_to_json(res: DesignResult) -> dict:
         "verification": res.verification,
     }
     out.update({k: float(v) for k, v in res.details.items()})
+    if res.xu is not None:
+        out["xu"] = _xu_json(res.xu)
     return out
+
+
+def _xu_json(rep) -> dict:
+    """The Problem 1 report (``--xu optimal``) as JSON."""
+    return {
+        "dimension": rep.dimension,
+        "symmetries": rep.symmetries,
+        "cost": rep.cost,
+        "cost_min_norm": rep.cost_min_norm,
+        "gradient_norm": rep.gradient_norm,
+        "unbounded": rep.unbounded,
+        "radius": rep.radius,
+        "refused": list(rep.refused),
+        "theta": _matrix(np.atleast_2d(rep.theta))[0],
+        "starts": [
+            {
+                "kind": s.kind,
+                "cost": s.cost,
+                "iterations": s.iterations,
+                "gradient_norm": s.gradient_norm,
+                "on_box": s.on_box,
+                "theta0": [float(v) for v in s.theta0],
+                "theta": [float(v) for v in s.theta],
+            }
+            for s in rep.starts
+        ],
+    }
 
 
 def _cmd_design(args) -> int:
@@ -109,7 +138,7 @@ def _cmd_design(args) -> int:
     if args.baseline is not None:
         res = baseline(plant, pattern, X=X, U=U, kind=args.baseline, verify=args.verify)
     else:
-        res = design(plant, pattern, X=X, U=U, method=args.method, verify=args.verify)
+        res = design(plant, pattern, X=X, U=U, method=args.method, verify=args.verify, xu=args.xu)
     if args.json:
         print(json.dumps(result_to_json(res)))
     else:
@@ -283,6 +312,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=tuple(BASELINES),
         help="instead of the optimal design, the classical regulator (Section V-C) or the "
         "separation-principle controller (Section IV-B)",
+    )
+    d.add_argument(
+        "--xu",
+        default="min-norm",
+        choices=("min-norm", "optimal"),
+        help="without X, U in the SPEC: the solution of (9) of minimum ‖U‖ (default), or the "
+        "optimal one (Problem 1: least transient cost over the whole solution set)",
     )
     d.add_argument("--verify", default="structure", choices=("structure", "full"))
     d.add_argument("--json", action="store_true", help="print one JSON object")

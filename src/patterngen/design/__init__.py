@@ -10,6 +10,7 @@ from ..normalize import is_regular, require_regular
 from .baselines import baseline
 from .common import check_types
 from .lmi import design_lmi
+from .problem1 import design_problem1
 from .result import DesignResult
 from .riccati import design_riccati, varrho
 from .state_feedback import design_state_feedback
@@ -63,7 +64,15 @@ def choose_method(plant) -> str:
 
 
 def design(
-    plant, pattern, X=None, U=None, *, method: str = "auto", verify: str = "structure", **options
+    plant,
+    pattern,
+    X=None,
+    U=None,
+    *,
+    method: str = "auto",
+    verify: str = "structure",
+    xu: str = "min-norm",
+    **options,
 ) -> DesignResult:
     """Design the optimal pattern-generation controller for ``plant`` and ``pattern``.
 
@@ -87,6 +96,13 @@ def design(
         for its fields and accuracy.
         ``"state-feedback"``: Corollary 1, y = x (the plant's C2, D2 are ignored and the
         controller's input is x); see :mod:`patterngen.design.state_feedback`.
+    xu : {"min-norm", "optimal"}
+        How (X, U) is chosen when it is not given (a given X, U always wins).
+        ``"min-norm"`` (default): the solution of (9) of minimum ‖U‖_F. ``"optimal"``:
+        Problem 1, the (X, U) of least Theorem 2 cost over the whole solution set of (9)
+        with Π (:mod:`patterngen.design.problem1`; Riccati route only; options
+        ``starts``, ``seed``); the result's ``xu`` reports the search, and it is always
+        verified in full.
     verify : {"structure", "full"}
         ``"structure"`` checks every equation residual, the closed-loop spectrum
         eig(A + B2𝒦) ∪ eig(Λ) ∪ eig(A + 𝓕C2) and the cost through the Gramians of
@@ -125,6 +141,20 @@ def design(
     """
     if method not in METHODS:
         raise ValueError(f"unknown design method {method!r}; choose one of {METHODS}")
+    if xu not in ("min-norm", "optimal"):
+        raise ValueError(f"xu should be 'min-norm' or 'optimal', got {xu!r}")
+    if xu == "optimal" and X is None and U is None:
+        check_types(plant, pattern)
+        chosen = choose_method(plant) if method == "auto" else method
+        if chosen != "riccati":
+            raise ValueError(
+                f"xu='optimal' (Problem 1) needs the Riccati route (a regular plant), not "
+                f"method={chosen!r}"
+            )
+        stray = sorted(set(options) - {"riccati_backend", "starts", "max_starts", "seed"})
+        if stray:
+            raise ValueError(f"option(s) {stray} do not apply to xu='optimal'")
+        return design_problem1(plant, pattern, **options)
     if method == "auto":
         check_types(plant, pattern)
         method = choose_method(plant)

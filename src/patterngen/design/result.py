@@ -63,6 +63,9 @@ class DesignResult:
     details : Mapping[str, float]
         Route-specific numbers, e.g. ``cost_dual``, ``lmi_gap``, or ``cost_h2`` (the
         standard H2 cost ϱ(0, 0), the scale against which cost errors are measured).
+    xu : Problem1Report or None
+        With ``xu="optimal"``: what the search over the solution set of (9) found
+        (:class:`~patterngen.design.problem1.Problem1Report`); None otherwise.
     """
 
     plant: GeneralizedPlant
@@ -86,6 +89,7 @@ class DesignResult:
     residuals: Mapping[str, float]
     verification: str
     details: Mapping[str, float] = field(default_factory=dict)
+    xu: object | None = None
 
     def rho_o(self, w_o=None, *, x0=None, controller_state0=None) -> np.ndarray:
         """The steady-state coordinate ρ_o of (11) after an impulse ``w_o δ(t)``.
@@ -146,6 +150,8 @@ class DesignResult:
             f"  pattern poles           {', '.join(_fmt(z) for z in lam)}",
             f"  worst residual          {worst:.2e}  ({self.verification} verification)",
         ]
+        if self.xu is not None:
+            lines.append(self.xu.summary())
         return "\n".join(lines)
 
 

@@ -27,21 +27,24 @@ and an ordered Schur form of A for the assumption checks) and O(r² n_y n²); me
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
 from .._arrays import frozen
 from ..analysis.transient import transient_cost
 from ..errors import ConditioningWarning, VerificationError
-from ..normalize import regular_form
+from ..normalize import RegularForm, regular_form
+from ..pattern import TargetPattern
+from ..plant import GeneralizedPlant
 from ..regulator import dual_regulator_residual
 from .common import check_types, resolve_xu
 from .controller import controller_48
-from .h2 import riccati_pair
+from .h2 import RiccatiPair, riccati_pair
 from .result import DesignResult
 from .vtilde import VtildeProblem, varrho_normalized
 
-__all__ = ["design_riccati", "varrho"]
+__all__ = ["Theorem2Setup", "design_at", "design_riccati", "prepare", "varrho"]
 
 #: Relative agreement required between the primal and dual ϱ, and with transient_cost.
 COST_RTOL = 1e-7
@@ -74,6 +77,44 @@ def varrho(plant, X, U, Y, V, P, Q) -> tuple[float, float]:
     return varrho_normalized(p.B1, p.C1, p.D1, p.D2, X, U, Y, V, P, Q, K, F)
 
 
+@dataclass(frozen=True, eq=False)
+class Theorem2Setup:
+    """What a Theorem 2 design needs before (X, U) is known: the parts shared by every
+    (X, U) (Problem 1 evaluates many; the Riccati pair is solved once).
+
+    Attributes
+    ----------
+    plant, pattern : GeneralizedPlant, TargetPattern
+    form : RegularForm
+        The exact normalization of u and y.
+    pair : RiccatiPair
+        𝒫, 𝒬 and the cross-term gains of (47).
+    vtilde : VtildeProblem
+        The Ṽ least-squares problem with its (X, U)-independent parts precomputed.
+    """
+
+    plant: GeneralizedPlant
+    pattern: TargetPattern
+    form: RegularForm
+    pair: RiccatiPair
+    vtilde: VtildeProblem
+
+    def normalized_U(self, U: np.ndarray) -> np.ndarray:
+        """``U' = S_u⁻¹U`` (U itself when nothing was rescaled)."""
+        return U if self.form.exact else self.form.S_u_inv @ U
+
+
+def prepare(plant, pattern, *, riccati_backend: str = "auto") -> Theorem2Setup:
+    """Check the assumptions that do not involve (X, U) and solve the Riccati pair (47)."""
+    check_types(plant, pattern)
+    form = regular_form(plant)  # RankDeficiencyError for a singular plant
+    plant.assumptions().require("3(i)", "3(ii)", "2(ii)")
+    pair = riccati_pair(plant, backend=riccati_backend, form=form)
+    p = form.plant
+    vt = VtildeProblem(p.A, p.B1, p.C2, p.D2, pattern.Lam, pair.P, pair.K_n, pair.Q, pair.F_n)
+    return Theorem2Setup(plant, pattern, form, pair, vt)
+
+
 def design_riccati(
     plant,
     pattern,
@@ -84,19 +125,21 @@ def design_riccati(
     riccati_backend: str = "auto",
 ) -> DesignResult:
     """Theorem 2 design for a regular plant; see :func:`patterngen.design` for the parameters."""
-    check_types(plant, pattern)
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
-    form = regular_form(plant)  # RankDeficiencyError for a singular plant
-    plant.assumptions().require("3(i)", "3(ii)", "2(ii)")
-    pair = riccati_pair(plant, backend=riccati_backend, form=form)
-    X, U, reg = resolve_xu(plant, pattern, X, U, K=pair.K)
-    plant.assumptions(X).require("2(i)")
+    setup = prepare(plant, pattern, riccati_backend=riccati_backend)
+    X, U, reg = resolve_xu(plant, pattern, X, U, K=setup.pair.K)
+    return design_at(setup, X, U, reg, verify=verify)
 
+
+def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> DesignResult:
+    """The Theorem 2 design at a given solution (X, U) of (9), ``reg`` its residuals."""
+    plant, pattern, form, pair = setup.plant, setup.pattern, setup.form, setup.pair
+    plant.assumptions(X).require("2(i)")
     p, P, Q = form.plant, pair.P, pair.Q
     K, F = pair.K_n, pair.F_n  # 𝒦', 𝓕' (normalized signals)
-    Un = U if form.exact else form.S_u_inv @ U  # U' = S_u⁻¹U
-    sol = VtildeProblem(p.A, p.B1, p.C2, p.D2, pattern.Lam, P, K, Q, F).solve(X, Un)
+    Un = setup.normalized_U(U)  # U' = S_u⁻¹U
+    sol = setup.vtilde.solve(X, Un)
     Y = sol.Y
     Vn = Y @ F - sol.Vtilde  # Ṽ = Y𝓕 − V (SPEC-NOTES §3)
     primal, dual = varrho_normalized(p.B1, p.C1, p.D1, p.D2, X, Un, Y, Vn, P, Q, K, F)

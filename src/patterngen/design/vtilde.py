@@ -41,6 +41,7 @@ needs.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sla
@@ -120,6 +121,11 @@ class VtildeProblem:
         self._tr_p = np.sum(B1 * (P @ B1))  # tr(B1ᵀ𝒫B1)
         self._tr_q = np.sum(K * (K @ Q))  # tr(𝒦𝒬𝒦ᵀ)
         self.h2 = float(self._tr_p + self._tr_q)  # ϱ(0, 0)
+
+    @cached_property
+    def Lp(self) -> np.ndarray:
+        """``L_p`` with ``𝒫 = L_pL_pᵀ`` (pivoted Cholesky; computed on first use)."""
+        return _psd_factor_large(self.P)
 
     def system(self, X, U):
         """``(J, b, const)`` with ϱ(Ṽ) = const + ‖J vec Ṽ − b‖² at this (X, U)."""
