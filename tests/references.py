@@ -28,10 +28,12 @@ def scipy_gains(plant):
     return K, F
 
 
-def cost_48(plant, pattern, X, U, K, F, Y, V):
-    """transient_cost of (48) built from (Y, V) (None if not admissible)."""
+def cost_48(plant, pattern, X, U, K, F, Y, V, *, report=False):
+    """transient_cost of (48) built from (Y, V) (None if not admissible); with
+    ``report=True`` the whole TransientCost (for its rounding_bound)."""
     ctrl = controller_48(plant, pattern, X, U, K, F, Y @ F - V)
-    return pg.transient_cost(plant, pattern, ctrl, X=X).cost
+    tc = pg.transient_cost(plant, pattern, ctrl, X=X)
+    return tc if report else tc.cost
 
 
 def best_48(plant, pattern, X, U):

@@ -111,8 +111,9 @@ def test_feasible_perturbations_never_lower_the_cost(params, pseed):
         assert primal >= res.cost * (1 - 1e-9) - floor(res)
         assert dual == pytest.approx(primal, rel=1e-7, abs=floor(res))
         # and the controller (48) at the perturbed point costs what ϱ says (Appendix D)
-        tc = cost_48(plant, pattern, X, U, K, F, Yp, Vp)
-        assert tc == pytest.approx(primal, rel=1e-6, abs=floor(res))
+        tc = cost_48(plant, pattern, X, U, K, F, Yp, Vp, report=True)
+        rb = tc.admissibility.rounding_bound  # what the evaluator itself can resolve
+        assert tc.cost == pytest.approx(primal, rel=max(1e-6, 10 * rb), abs=floor(res))
 
 
 @pytest.mark.parametrize("axis", ["u", "y"])
@@ -161,7 +162,8 @@ def _bit_for_bit(plant, pattern, X, U):
         assert np.array_equal(getattr(new, key), getattr(old, key)), key
     for key in "ABCD":
         assert np.array_equal(getattr(new.controller, key), getattr(old.controller, key))
-    assert new.residuals == old.residuals
+    for key in ("riccati_P", "riccati_Q", "regulator", "dual_regulator", "optimality"):
+        assert new.residuals[key] == old.residuals[key], key  # (cost_* are now γ-relative)
 
 
 # ----------------------------------------------------------------------------- LQG form

@@ -63,6 +63,11 @@ class DesignResult:
     details : Mapping[str, float]
         Route-specific numbers, e.g. ``cost_dual``, ``lmi_gap``, or ``cost_h2`` (the
         standard H2 cost ϱ(0, 0), the scale against which cost errors are measured).
+    accuracy : float
+        A bound on |cost − true cost of the returned controller| / |cost|, relative to
+        the cost itself (:mod:`patterngen.design.accuracy`; an absolute floor
+        1e-12·ϱ(0, 0), which matters only where γ* = 0 is possible). Above 1e-6, or for
+        a cost that is zero to working accuracy, the design issued a ConditioningWarning.
     xu : Problem1Report or None
         With ``xu="optimal"``: what the search over the solution set of (9) found
         (:class:`~patterngen.design.problem1.Problem1Report`); None otherwise.
@@ -89,6 +94,7 @@ class DesignResult:
     residuals: Mapping[str, float]
     verification: str
     details: Mapping[str, float] = field(default_factory=dict)
+    accuracy: float = float("nan")
     xu: object | None = None
 
     def rho_o(self, w_o=None, *, x0=None, controller_state0=None) -> np.ndarray:
@@ -149,6 +155,7 @@ class DesignResult:
             f"  slowest transient pole  {_fmt(transient[0]) if transient.size else '-'}",
             f"  pattern poles           {', '.join(_fmt(z) for z in lam)}",
             f"  worst residual          {worst:.2e}  ({self.verification} verification)",
+            f"  cost accuracy           {self.accuracy:.1e} (relative, a-posteriori bound)",
         ]
         if self.xu is not None:
             lines.append(self.xu.summary())

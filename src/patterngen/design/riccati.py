@@ -38,6 +38,14 @@ from ..normalize import RegularForm, regular_form
 from ..pattern import TargetPattern
 from ..plant import GeneralizedPlant
 from ..regulator import dual_regulator_residual
+from .accuracy import (
+    LOOSE,
+    cost_floor,
+    independent_bound,
+    relative,
+    structural_bound,
+    warn_inaccurate,
+)
 from .common import check_types, resolve_xu
 from .controller import controller_48
 from .h2 import RiccatiPair, riccati_pair
@@ -145,15 +153,16 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
     primal, dual = varrho_normalized(p.B1, p.C1, p.D1, p.D2, X, Un, Y, Vn, P, Q, K, F)
     Vt, V = (sol.Vtilde, Vn) if form.exact else (sol.Vtilde @ form.S_y, Vn @ form.S_y)
     h2 = pair.cost_h2  # ϱ(0, 0), the LQG cost
-    ref = max(abs(primal), abs(dual), h2, np.finfo(float).tiny)  # scale of cost errors
+    floor = cost_floor(h2)  # matters only where γ* = 0 is possible
+    ref = max(abs(primal), abs(dual), h2, np.finfo(float).tiny)  # refusals: the LQG scale
+    gaps = {"cost_primal_dual": primal - dual, "cost_least_squares": sol.objective - primal}
     residuals = {
         "riccati_P": pair.lqr.residual,
         "riccati_Q": pair.kal.residual,
         **reg,
         "dual_regulator": dual_regulator_residual(plant.A, plant.C2, pattern.Lam, Y, V),
         "optimality": sol.stationarity,
-        "cost_primal_dual": abs(primal - dual) / ref,
-        "cost_least_squares": abs(sol.objective - primal) / ref,
+        **{k: relative(g, primal, floor) for k, g in gaps.items()},  # against γ itself
     }
     gain = float(np.linalg.norm(sol.Vtilde)) / max(1.0, float(np.linalg.norm(F)))
     fragile = gain > FRAGILE_GAIN
@@ -164,36 +173,49 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         if fragile
         else ""
     )
-    _check(residuals, why)
+    _check({**residuals, **{k: abs(g) / ref for k, g in gaps.items()}}, why)
     controller = controller_48(plant, pattern, X, U, pair.K, pair.F, Vt)
-    poles = np.concatenate(
-        [pair.lqr.closed_loop_eigenvalues, pattern.eigenvalues(), pair.kal.closed_loop_eigenvalues]
+    lqr_eigs, kal_eigs = pair.lqr.closed_loop_eigenvalues, pair.kal.closed_loop_eigenvalues
+    poles = np.concatenate([lqr_eigs, pattern.eigenvalues(), kal_eigs])
+    accuracy = max(residuals["cost_primal_dual"], residuals["cost_least_squares"])
+    accuracy += structural_bound(
+        _loop_norm_bound(plant, controller),
+        X,
+        Y,
+        pattern.eigenvalues(),
+        np.concatenate([lqr_eigs, kal_eigs]),
     )
     details = {"cost_dual": dual, "cost_h2": h2, "generator_gain_ratio": gain}
-    if verify == "full" or fragile:  # the algebra of Appendix D is not enough at such gains
+    if verify == "full" or fragile or accuracy > LOOSE:
         tc = transient_cost(plant, pattern, controller, X=X)
         if tc.cost is None or not np.isfinite(tc.cost):
             raise VerificationError(
                 f"Theorem 2 controller failed the independent check: {tc.reason}{why}"
             )
-        gap = abs(tc.cost - primal) / ref
+        gap = relative(tc.cost - primal, primal, floor)
         residuals["cost_independent"] = gap
         details["cost_independent"] = tc.cost
-        # the independent evaluation is itself only as accurate as the closed loop's
-        # pattern/transient separation allows (AdmissibilityReport.rounding_bound)
-        if gap > max(COST_RTOL, tc.admissibility.rounding_bound):
+        # refuse when the two evaluations disagree beyond both of their error bounds
+        # (tc's own: AdmissibilityReport.rounding_bound) and on the LQG scale too
+        rb = tc.admissibility.rounding_bound
+        if gap > max(COST_RTOL, accuracy + rb) and abs(tc.cost - primal) / ref > COST_RTOL:
             raise VerificationError(
                 f"Theorem 2 cost {primal:.10g} disagrees with the independent "
-                f"transient_cost {tc.cost:.10g} (relative {gap:.1e}){why}"
+                f"transient_cost {tc.cost:.10g} (relative {gap:.1e}, beyond both error "
+                f"bounds {accuracy:.1e} and {rb:.1e}){why}"
             )
-        if fragile:
-            warnings.warn(
-                f"the optimal generator gain ‖Ṽ‖ is {gain:.1e} times the Kalman gain ‖𝓕‖ "
-                f"(γ* = {primal:.3g} against the LQG cost {h2:.3g}): the design passed the "
-                "independent check, but it is numerically fragile",
-                ConditioningWarning,
-                stacklevel=3,
-            )
+        accuracy = min(accuracy, independent_bound(primal, tc, floor))
+    if fragile:
+        warnings.warn(
+            f"the optimal generator gain ‖Ṽ‖ is {gain:.1e} times the Kalman gain ‖𝓕‖ "
+            f"(γ* = {primal:.3g} against the LQG cost {h2:.3g}, relative accuracy "
+            f"{accuracy:.1e}): the design passed the independent check, but it is "
+            "numerically fragile",
+            ConditioningWarning,
+            stacklevel=3,
+        )
+    else:
+        warn_inaccurate(accuracy, primal, floor, "Theorem 2")
     Ycl = np.hstack([Y, -Y, np.eye(pattern.r)])  # ρ = ξ + Y(x − x̂), Appendix D
     W = Y @ plant.B1 + V @ plant.D2  # (31)
     Z = plant.C1 @ X + plant.D1 @ U  # (12)
@@ -219,7 +241,15 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         residuals=residuals,
         verification=verify,
         details=details,
+        accuracy=float(accuracy),
     )
+
+
+def _loop_norm_bound(plant, controller) -> float:
+    """An upper bound on ‖A_cl‖₁ of plant and (48) (D_K = 0), without forming A_cl."""
+    n1 = lambda M: float(np.linalg.norm(np.asarray(M), 1))  # noqa: E731
+    Ak, Bk, Ck = controller.A, controller.B, controller.C
+    return max(n1(plant.A) + n1(Bk) * n1(plant.C2), n1(plant.B2) * n1(Ck) + n1(Ak))
 
 
 def _check(residuals: dict[str, float], why: str = "") -> None:
