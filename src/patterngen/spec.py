@@ -7,9 +7,13 @@ A spec gives the plant in one of two forms, never both:
   ``A, B, C, Q, R`` (``N`` optional) for ``z'z = x'Qx + 2x'Nu + u'Ru`` and ``QN, RN``
   (``G``, ``NN`` optional) for the noises.
 
-and the pattern as ``Lam`` (with ``Pi`` optional), plus either ``X, U`` or ``Cp, Pi``
-(``Dp`` optional). Reading files is the command line's job; this module turns the mapping
-it read into validated objects, and every problem into one-line errors.
+and the pattern as ``Lam`` (with ``Pi`` optional) or by name, ``pattern = {kind =
+"oscillation", omega = 1.2, amplitudes = [1, 1], phases = [0, 1.5708]}`` (or ``constant``,
+``ramp``, ``jordan``, or a list of such blocks combined block-diagonally;
+:mod:`patterngen.spec_patterns`), plus either ``X, U`` or ``Cp`` (with ``Pi`` or a
+``pattern`` that has one; ``Dp`` optional). Reading files is the command line's job; this
+module turns the mapping it read into validated objects, and every problem into one-line
+errors.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import numpy as np
 from .errors import DimensionError
 from .pattern import TargetPattern
 from .plant import GeneralizedPlant
+from .spec_patterns import pattern_from_spec
 
 __all__ = ["GENERALIZED_KEYS", "LQG_KEYS", "Spec", "spec_from_mapping"]
 
@@ -31,7 +36,7 @@ GENERALIZED_KEYS = ("A", "B1", "B2", "C1", "D1", "C2", "D2")
 LQG_REQUIRED = ("A", "B", "C", "Q", "R", "QN", "RN")
 LQG_KEYS = (*LQG_REQUIRED, "N", "G", "NN")
 #: Keys shared by both forms.
-COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U")
+COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U", "pattern")
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,12 +95,29 @@ def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
     unknown = sorted(set(data) - known, key=str)
     if unknown:
         raise DimensionError(f"{source}: unknown key(s) {unknown}; known keys are {sorted(known)}")
-    required = (*(LQG_REQUIRED if lqg else GENERALIZED_KEYS), "Lam")
+    named = "pattern" in data
+    if named and ("Lam" in data or "Pi" in data):
+        both = [k for k in ("Lam", "Pi") if k in data]
+        raise DimensionError(
+            f"{source}: gives the pattern both by name ('pattern') and as {both}; give one"
+        )
+    required = (*(LQG_REQUIRED if lqg else GENERALIZED_KEYS), *(() if named else ("Lam",)))
     missing = [k for k in required if k not in data]
     if missing:
-        raise DimensionError(f"{source}: missing matrix/matrices {missing}")
-    if "X" not in data and "U" not in data and not ("Pi" in data and "Cp" in data):
-        raise DimensionError(f"{source}: give either X and U, or Cp and Pi (Dp optional)")
+        raise DimensionError(
+            f"{source}: missing matrix/matrices {missing}"
+            + ("" if named or "Lam" not in missing else " (or a named 'pattern')")
+        )
+    pattern = (
+        pattern_from_spec(data["pattern"], f"{source}: pattern")
+        if named
+        else TargetPattern(data["Lam"], data.get("Pi"))
+    )
+    if "X" not in data and "U" not in data and not (pattern.Pi is not None and "Cp" in data):
+        raise DimensionError(
+            f"{source}: give either X and U, or Cp and Pi (Dp optional)"
+            + (" (this pattern block has no Π: give its values/direction)" if named else "")
+        )
     extra = {"Cp": data.get("Cp"), "Dp": data.get("Dp")}
     if lqg:
         plant = GeneralizedPlant.from_lqg(
@@ -113,5 +135,4 @@ def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
         )
     else:
         plant = GeneralizedPlant(**{k: data[k] for k in GENERALIZED_KEYS}, **extra)
-    pattern = TargetPattern(data["Lam"], data.get("Pi"))
     return Spec(plant, pattern, data.get("X"), data.get("U"), form, source)
