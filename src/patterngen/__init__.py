@@ -27,6 +27,7 @@ from .errors import (
     StabilizabilityError,
     VerificationError,
 )
+from .parallel import SweepResult, sweep
 from .pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
 from .plant import AssumptionReport, GeneralizedPlant
 from .regulator import (
@@ -58,6 +59,7 @@ __all__ = [
     "RegulatorSolutionSet",
     "RiccatiError",
     "StabilizabilityError",
+    "SweepResult",
     "TargetPattern",
     "TransientCost",
     "VerificationError",
@@ -75,6 +77,7 @@ __all__ = [
     "regulator_residual",
     "solve_dual_regulator",
     "solve_regulator",
+    "sweep",
     "transient_cost",
     "varrho",
 ]

@@ -5,6 +5,9 @@
     patterngen cost SPEC --controller CTRL.json [--json]
     patterngen check SPEC
     patterngen demo [cart-pendulum | double-integrator] [--out DIR]
+    patterngen demo formation [--agents N] [--out DIR]
+    patterngen sweep SPEC --set PATH=GRID [--set ...] [--workers K | --scheduler ADDR]
+                     --out DIR [--json]
 
 Every error is one line ``error: ...`` on stderr and exit status 2, never a traceback
 (set ``PATTERNGEN_DEBUG=1`` to see one).
@@ -25,6 +28,7 @@ import numpy as np
 
 from . import __version__
 from .analysis import transient_cost
+from .cli_sweep import add_sweep_parser
 from .design import METHODS, DesignResult, baseline, design
 from .design.baselines import KINDS as BASELINES
 from .errors import DimensionError, PatterngenError
@@ -295,6 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     k = sub.add_parser("check", help="report which of Assumptions 2 and 3 hold")
     k.add_argument("spec")
     k.set_defaults(func=_cmd_check)
+    add_sweep_parser(sub)
     m = sub.add_parser("demo", help="run a built-in example")
     m.add_argument(
         "name",

@@ -24,6 +24,7 @@ __all__ = [
     "MissingDependencyError",
     "NonFiniteError",
     "OrthogonalityError",
+    "ParameterError",
     "PatternAssumptionError",
     "PatterngenError",
     "RankDeficiencyError",
@@ -31,6 +32,8 @@ __all__ = [
     "RegulatorInfeasibleError",
     "RiccatiError",
     "RiccatiFallbackWarning",
+    "SchedulerError",
+    "SerialFallbackWarning",
     "SimulationError",
     "SolverError",
     "StabilizabilityError",
@@ -144,3 +147,15 @@ class RiccatiFallbackWarning(UserWarning):
 
 class MissingDependencyError(PatterngenError, ImportError):
     """An optional dependency is missing; the message names the extra to install."""
+
+
+class ParameterError(PatterngenError, ValueError):
+    """A sweep parameter (``--set PATH=GRID``) is malformed, unknown, or its grid too large."""
+
+
+class SchedulerError(PatterngenError, ConnectionError):
+    """The Dask scheduler of a sweep or robustness study cannot be reached or started."""
+
+
+class SerialFallbackWarning(UserWarning):
+    """dask.distributed is not installed: a sweep or robustness study runs serially."""

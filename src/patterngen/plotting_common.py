@@ -1,0 +1,209 @@
+"""Generic figures shared by the showcases: time responses, sweeps, robustness histograms.
+
+Every function returns a ``matplotlib.figure.Figure`` built with the object-oriented API
+(no pyplot, no global backend); the caller saves it. Nothing here knows a particular
+system: the formation demo (:mod:`patterngen.reproduce.formation_figures`) and
+``patterngen sweep`` use these, and the cart–pendulum figures may move onto them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+__all__ = ["cost_comparison", "robustness_figure", "sweep_figure", "time_responses"]
+
+#: Colours of the controllers compared throughout.
+COLORS = {"optimal": "tab:blue", "separation": "tab:orange", "regulator": "tab:red"}
+
+
+def time_responses(
+    t: np.ndarray,
+    signals: np.ndarray,
+    *,
+    labels: Sequence[str],
+    targets: Sequence[tuple[np.ndarray, np.ndarray]] = (),
+    events: Sequence[tuple[float, str]] = (),
+    ylabel: str = "",
+    xlabel: str = "time t [s]",
+    title: str = "",
+    max_panels: int = 8,
+) -> Figure:
+    """Several signals against time, one panel each, with their steady state dashed.
+
+    Parameters
+    ----------
+    t : (T,) ndarray
+    signals : (T, k) ndarray
+        Column j is drawn in panel j (at most ``max_panels``; more are spread evenly).
+    labels : sequence of str
+        One per column, shown in each panel.
+    targets : sequence of (t_seg, values)
+        Steady-state segments (e.g. (11) after each impulse), ``values`` of shape
+        ``(len(t_seg), k)``; drawn dashed black.
+    events : sequence of (time, text)
+        Vertical lines (e.g. impulses) with a label in the first panel.
+    ylabel, xlabel, title : str
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 11)
+    >>> fig = time_responses(t, np.c_[t, -t], labels=["a", "b"], ylabel="x [m]")
+    >>> len(fig.axes)
+    2
+    """
+    signals = np.asarray(signals).reshape(len(t), -1)
+    k = signals.shape[1]
+    cols = np.unique(np.linspace(0, k - 1, min(k, max_panels)).round().astype(int))
+    fig = Figure(figsize=(8.5, 1.15 * len(cols) + 1.2), layout="constrained")
+    axes = fig.subplots(len(cols), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, j in zip(axes, cols, strict=True):
+        ax.plot(t, signals[:, j], color="tab:blue", lw=1.2, label="simulated")
+        for n, (ts, vals) in enumerate(targets):
+            vals = np.asarray(vals).reshape(len(ts), -1)
+            ax.plot(ts, vals[:, j], "k--", lw=0.9, label="steady state (11)" if n == 0 else None)
+        for te, _ in events:
+            ax.axvline(te, color="tab:red", lw=0.8, alpha=0.7)
+        ax.set_ylabel(labels[j], rotation=0, ha="right", va="center")
+        ax.grid(alpha=0.3)
+    for te, text in events:
+        axes[0].annotate(
+            text,
+            (te, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(3, 3),
+            textcoords="offset points",
+            fontsize=8,
+            color="tab:red",
+            va="bottom",
+        )
+    axes[0].legend(
+        loc="upper left", fontsize=8, ncols=2, bbox_to_anchor=(0.0, 1.55 if events else 1.3)
+    )
+    axes[-1].set_xlabel(xlabel)
+    if ylabel:
+        fig.supylabel(ylabel, fontsize=10)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    return fig
+
+
+def sweep_figure(result, *, title: str = "", cost_label: str = "optimal cost γ*") -> Figure:
+    """Cost against the swept parameter(s) of a :class:`~patterngen.SweepResult`.
+
+    One parameter: a line, refused points marked ✕ on the axis. Two or more: one line per
+    value of the other parameters (up to 8; more are shown as a scatter against the first).
+    A logarithmic grid gets a logarithmic axis; costs spanning over two decades a
+    logarithmic cost axis.
+    """
+    names = result.names
+    vals = np.array([r.values for r in result.rows], dtype=float).reshape(len(result.rows), -1)
+    cost = np.array([r.cost for r in result.rows], dtype=float)
+    ok = np.isfinite(cost)
+    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    ax = fig.subplots()
+    x = vals[:, 0]
+    others = [tuple(v) for v in vals[:, 1:]]
+    groups = list(dict.fromkeys(others))
+    if len(groups) <= 8:
+        for g in groups:
+            sel = np.array([o == g for o in others])
+            lab = ", ".join(
+                f"{n[:-1]} × {v:.3g}" if n.endswith("*") else f"{n} = {v:.3g}"
+                for n, v in zip(names[1:], g, strict=True)
+            )
+            m = sel & ok
+            ax.plot(x[m], cost[m], "o-", ms=3, lw=1.2, label=lab or None)
+    else:
+        sc = ax.scatter(x[ok], cost[ok], c=vals[ok, 1], s=12, cmap="viridis")
+        fig.colorbar(sc, ax=ax, label=names[1])
+    if (~ok).any():
+        lo = np.nanmin(cost) if ok.any() else 1.0
+        ax.plot(
+            x[~ok],
+            np.full((~ok).sum(), lo),
+            "x",
+            color="tab:red",
+            ms=7,
+            mew=1.5,
+            label=f"refused ({(~ok).sum()})",
+        )
+    if result.parameters[0].log:
+        ax.set_xscale("log")
+    if ok.sum() > 1 and np.nanmin(cost[ok]) > 0 and np.nanmax(cost) / np.nanmin(cost[ok]) > 100:
+        ax.set_yscale("log")
+    ax.set_xlabel(f"{names[0][:-1]} scaled by" if names[0].endswith("*") else names[0])
+    ax.set_ylabel(cost_label)
+    ax.grid(alpha=0.3, which="both")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    ax.set_title(title or f"{len(result.rows)}-point sweep ({result.engine})", fontsize=10)
+    return fig
+
+
+def cost_comparison(costs: dict[str, float], *, title: str = "", unit: str = "") -> Figure:
+    """Bars of the transient cost of several controllers, values printed on the bars."""
+    fig = Figure(figsize=(5.5, 3.6), layout="constrained")
+    ax = fig.subplots()
+    names = list(costs)
+    v = [costs[n] for n in names]
+    bars = ax.bar(names, v, color=[COLORS.get(n, "tab:gray") for n in names])
+    for b, val in zip(bars, v, strict=True):
+        ax.annotate(
+            f"{val:.4g}",
+            (b.get_x() + b.get_width() / 2, val),
+            ha="center",
+            va="bottom",
+            fontsize=9,
+            xytext=(0, 2),
+            textcoords="offset points",
+        )
+    ax.set_ylabel(f"transient cost γ = ‖𝔉_s‖²₂{unit}")
+    ax.set_ylim(0, max(v) * 1.15)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, axis="y")
+    return fig
+
+
+def robustness_figure(result, *, title: str = "") -> Figure:
+    """Histograms of a :class:`~patterngen.RobustnessResult`: transient cost (admissible
+    samples, nominal marked), steady-state pattern error, and pattern-mode drift."""
+    fig = Figure(figsize=(10.5, 3.6), layout="constrained")
+    axes = fig.subplots(1, 3)
+    cost = np.array([s.cost for s in result.samples], dtype=float)
+    err = np.array([s.pattern_error for s in result.samples], dtype=float)
+    drift = np.array([s.mode_drift for s in result.samples], dtype=float)
+    panels = (
+        (axes[0], cost, "transient cost γ (admissible samples)", result.nominal_cost, False),
+        (axes[1], err, "steady-state pattern error (relative)", result.nominal_pattern_error, True),
+        (axes[2], drift, "pattern-mode drift max|λ − eig Λ| [1/s]", 0.0, True),
+    )
+    for ax, data, label, nominal, log in panels:
+        d = data[np.isfinite(data)]
+        if log and d.size and (d > 0).all() and d.max() / d.min() > 50:
+            bins = np.geomspace(d.min(), d.max(), 25)
+            ax.set_xscale("log")
+        else:
+            bins = 25
+        if d.size:
+            ax.hist(d, bins=bins, color="tab:blue", alpha=0.8)
+        else:
+            ax.text(
+                0.5,
+                0.5,
+                "no sample\n(none admissible)",
+                ha="center",
+                va="center",
+                transform=ax.transAxes,
+                color="tab:red",
+            )
+        if np.isfinite(nominal) and (nominal > 0 or not log):
+            ax.axvline(nominal, color="k", ls="--", lw=1, label="nominal plant")
+            ax.legend(fontsize=8)
+        ax.set_xlabel(label, fontsize=9)
+        ax.set_ylabel("samples")
+        ax.grid(alpha=0.3)
+    fig.suptitle(title or result.headline(), fontsize=10)
+    return fig
