@@ -27,7 +27,7 @@ from .errors import (
     StabilizabilityError,
     VerificationError,
 )
-from .parallel import SweepResult, sweep
+from .parallel import RobustnessResult, SweepResult, robustness, sweep
 from .pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
 from .plant import AssumptionReport, GeneralizedPlant
 from .regulator import (
@@ -58,6 +58,7 @@ __all__ = [
     "RegulatorInfeasibleError",
     "RegulatorSolutionSet",
     "RiccatiError",
+    "RobustnessResult",
     "StabilizabilityError",
     "SweepResult",
     "TargetPattern",
@@ -75,6 +76,7 @@ __all__ = [
     "oscillation",
     "ramp",
     "regulator_residual",
+    "robustness",
     "solve_dual_regulator",
     "solve_regulator",
     "sweep",

@@ -149,7 +149,28 @@ def _cmd_check(args) -> int:
     return 0
 
 
+class _DefaultOut(str):
+    """The --out default: ``demo-out``, except ``demo-formation`` for ``demo formation``."""
+
+
 def _cmd_demo(args) -> int:
+    formation_only = {"--agents": args.agents, "--scaling-max": args.scaling_max}
+    if args.name != "formation":
+        given = [k for k, v in formation_only.items() if v is not None]
+        if args.workers is not None:
+            given.append("--workers")
+        if given:
+            raise _UsageError(f"{', '.join(given)} apply to 'demo formation' only")
+    if args.name == "formation":
+        from .cli_sweep import demo_formation
+
+        out = "demo-formation" if isinstance(args.out, _DefaultOut) else args.out
+        return demo_formation(
+            Path(out),
+            agents=6 if args.agents is None else args.agents,
+            workers=2 if args.workers is None else args.workers,
+            scaling_max=400 if args.scaling_max is None else args.scaling_max,
+        )
     if args.name == "cart-pendulum":
         return _demo_cart_pendulum(Path(args.out))
     return _demo_double_integrator()
@@ -305,15 +326,31 @@ def build_parser() -> argparse.ArgumentParser:
         "name",
         nargs="?",
         default="cart-pendulum",
-        choices=("cart-pendulum", "double-integrator"),
+        choices=("cart-pendulum", "double-integrator", "formation"),
         help="cart-pendulum (default): reproduce Figs. 3-7 of Section V into --out; "
-        "double-integrator: print a design summary",
+        "double-integrator: print a design summary; formation: N heterogeneous agents in "
+        "a travelling wave (trajectories, re-phasing, baselines, robustness, ω sweep, "
+        "scaling table, summary.json, spec.json), under two minutes",
     )
     m.add_argument(
         "--out",
-        default="demo-out",
+        default=_DefaultOut("demo-out"),
         metavar="DIR",
-        help="output directory of the cart-pendulum demo (default: demo-out)",
+        help="output directory (default: demo-out; demo-formation for formation)",
+    )
+    m.add_argument("--agents", type=int, metavar="N", help="formation: agents (default 6)")
+    m.add_argument(
+        "--workers",
+        type=int,
+        metavar="K",
+        help="formation: Dask workers for robustness and sweep (default 2; 0: serial)",
+    )
+    m.add_argument(
+        "--scaling-max",
+        type=int,
+        metavar="N",
+        help="formation: largest N of the design-time table (default 400; sizes that "
+        "would not fit the two-minute budget are skipped and listed)",
     )
     m.set_defaults(func=_cmd_demo)
     return parser

@@ -160,7 +160,7 @@ def cost_comparison(costs: dict[str, float], *, title: str = "", unit: str = "")
             xytext=(0, 2),
             textcoords="offset points",
         )
-    ax.set_ylabel(f"transient cost γ = ‖𝔉_s‖²₂{unit}")
+    ax.set_ylabel(f"transient cost γ = ‖F_s‖²₂ (H2){unit}")
     ax.set_ylim(0, max(v) * 1.15)
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3, axis="y")
@@ -168,42 +168,37 @@ def cost_comparison(costs: dict[str, float], *, title: str = "", unit: str = "")
 
 
 def robustness_figure(result, *, title: str = "") -> Figure:
-    """Histograms of a :class:`~patterngen.RobustnessResult`: transient cost (admissible
-    samples, nominal marked), steady-state pattern error, and pattern-mode drift."""
-    fig = Figure(figsize=(10.5, 3.6), layout="constrained")
-    axes = fig.subplots(1, 3)
+    """Histograms of a :class:`~patterngen.RobustnessResult`: the transient cost (admissible
+    samples, nominal marked; omitted when none is admissible), the steady-state pattern
+    error, the pattern-mode drift and the pattern's growth (+) / decay (−) rate."""
     cost = np.array([s.cost for s in result.samples], dtype=float)
     err = np.array([s.pattern_error for s in result.samples], dtype=float)
     drift = np.array([s.mode_drift for s in result.samples], dtype=float)
-    panels = (
-        (axes[0], cost, "transient cost γ (admissible samples)", result.nominal_cost, False),
-        (axes[1], err, "steady-state pattern error (relative)", result.nominal_pattern_error, True),
-        (axes[2], drift, "pattern-mode drift max|λ − eig Λ| [1/s]", 0.0, True),
-    )
-    for ax, data, label, nominal, log in panels:
+    rate = np.array([s.pattern_rate for s in result.samples], dtype=float)
+    panels = [
+        (err, "steady-state pattern error (relative)", result.nominal_pattern_error, True),
+        (drift, "pattern-mode drift max|λ − eig Λ| [1/s]", None, True),
+        (rate, "pattern growth (+) / decay (−) rate [1/s]", 0.0, False),
+    ]
+    if np.isfinite(cost).any():
+        panels.insert(
+            0, (cost, "transient cost γ (admissible samples)", result.nominal_cost, False)
+        )
+    fig = Figure(figsize=(3.6 * len(panels), 3.6), layout="constrained")
+    axes = fig.subplots(1, len(panels))
+    for ax, (data, label, nominal, log) in zip(axes, panels, strict=True):
         d = data[np.isfinite(data)]
+        bins = 25
         if log and d.size and (d > 0).all() and d.max() / d.min() > 50:
             bins = np.geomspace(d.min(), d.max(), 25)
             ax.set_xscale("log")
-        else:
-            bins = 25
-        if d.size:
-            ax.hist(d, bins=bins, color="tab:blue", alpha=0.8)
-        else:
-            ax.text(
-                0.5,
-                0.5,
-                "no sample\n(none admissible)",
-                ha="center",
-                va="center",
-                transform=ax.transAxes,
-                color="tab:red",
-            )
-        if np.isfinite(nominal) and (nominal > 0 or not log):
-            ax.axvline(nominal, color="k", ls="--", lw=1, label="nominal plant")
+        ax.hist(d, bins=bins, color="tab:blue", alpha=0.8)
+        if nominal is not None and np.isfinite(nominal):
+            ax.axvline(nominal, color="k", ls="--", lw=1, label=f"nominal plant ({nominal:.2g})")
             ax.legend(fontsize=8)
         ax.set_xlabel(label, fontsize=9)
         ax.set_ylabel("samples")
         ax.grid(alpha=0.3)
-    fig.suptitle(title or result.headline(), fontsize=10)
+    note = "" if np.isfinite(cost).any() else " — γ undefined: no sample admissible (Def. 1)"
+    fig.suptitle((title or result.headline()) + note, fontsize=10)
     return fig

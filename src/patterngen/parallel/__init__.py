@@ -11,15 +11,19 @@ serially in this process and say so with a :class:`~patterngen.errors.SerialFall
 
 from .engine import dask_available, open_engine
 from .grid import MAX_POINTS, Parameter, parse_grid
+from .robustness import RobustnessResult, RobustnessSample, robustness
 from .sweep import SweepResult, SweepRow, sweep
 
 __all__ = [
     "MAX_POINTS",
     "Parameter",
+    "RobustnessResult",
+    "RobustnessSample",
     "SweepResult",
     "SweepRow",
     "dask_available",
     "open_engine",
     "parse_grid",
+    "robustness",
     "sweep",
 ]
