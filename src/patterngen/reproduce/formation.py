@@ -202,9 +202,7 @@ def scaling(
         spent += t2 - t0
         last = (N, t2 - t0)
         if log is not None:
-            log(
-                f"N = {N} (n = {2 * N}): design {t2 - t1:.2f} s, its two Riccati solves {t1 - t0:.2f} s"
-            )
+            log(f"N = {N} (n = {2 * N}): design {t2 - t1:.2f} s, Riccati pair {t1 - t0:.2f} s")
     return Scaling(tuple(rows), skipped)
 
 

@@ -116,6 +116,11 @@ def scaling(demo: FormationDemo) -> Figure:
             color="tab:red",
             va="top",
         )
+    from matplotlib.ticker import NullFormatter
+
+    ticks = sorted({*n.astype(int).tolist(), *(2 * N for N in skipped)})
+    ax.set_xticks(ticks, [str(t) for t in ticks])
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("state dimension n = 2N")
     ax.set_ylabel("wall time [s]")
     ax.set_title("design time of the formation, one process", fontsize=10)
