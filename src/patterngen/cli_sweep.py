@@ -71,7 +71,9 @@ def add_sweep_parser(sub) -> None:
         metavar="SECONDS",
         help="how long to wait for --scheduler (default 10)",
     )
-    s.add_argument("--method", default="auto", help="design route at every point (default auto)")
+    from .design import METHODS
+
+    s.add_argument("--method", default="auto", choices=METHODS, help="design route at every point")
     s.add_argument("--verify", default="full", choices=("structure", "full"))
     s.add_argument("--out", required=True, metavar="DIR", help="output directory")
     s.add_argument("--json", action="store_true", help="also write sweep.json and print it")
