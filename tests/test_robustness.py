@@ -133,4 +133,8 @@ def test_nominal_sampler_reproduces_the_design_cost_on_random_plants(seed, n, ki
     assert s.admissible and s.error == ""
     scale = max(res.cost, res.details["cost_h2"])
     assert abs(s.cost - res.cost) <= 1e-7 * scale
-    assert s.mode_drift <= 1e-6 * max(1.0, float(np.abs(pattern.eigenvalues()).max()))
+    cl = pg.closed_loop(plant, res.controller)
+    scale = max(1.0, float(np.linalg.norm(cl.A, 1)))
+    # a Jordan block of Λ ("mixture") splits by ~√(eps ‖A_cl‖) in floating point
+    power = 0.5 if kind == "mixture" else 1.0
+    assert s.mode_drift <= 1e3 * (np.finfo(float).eps * scale) ** power
