@@ -48,6 +48,8 @@ __all__ = [
 
 #: Sizes of the scaling table (n = 2N).
 SCALING_SIZES = (10, 25, 50, 100, 200, 400)
+#: Exponent of the time prediction of :func:`scaling` (a margin over the O(n³) work).
+PREDICT_POWER = 4
 #: Fitting window for the phases: this many periods at the end of a segment.
 FIT_PERIODS = 3
 
@@ -170,17 +172,19 @@ def scaling(
 ) -> Scaling:
     """Time ``design`` and ``riccati_pair`` (its two Riccati solves) for each N in turn.
 
-    A size whose predicted time (the last measured one scaled by (n/n_last)³) would end
-    past ``budget`` seconds is skipped, with the reason.
+    A size whose predicted time would end past ``budget`` seconds is skipped, with the
+    reason. The prediction scales the last measured time by (n/n_last)^PREDICT_POWER: the
+    work is O(n³), but on a shared 2-core machine N = 200 → 400 was seen to take 21× (not
+    8×) longer, so the prediction errs on the slow side.
     """
     rows, skipped, spent, last = [], {}, 0.0, None
     for N in sizes:
         if last is not None:
-            guess = last[1] * (N / last[0]) ** 3
+            guess = last[1] * (N / last[0]) ** PREDICT_POWER
             if spent + guess > budget:
                 skipped[N] = (
-                    f"skipped: predicted {guess:.0f} s (n³ from N = {last[0]}) would exceed "
-                    f"the {budget:.0f} s left of the demo's budget"
+                    f"skipped: predicted {guess:.0f} s (n^{PREDICT_POWER} from N = {last[0]}) "
+                    f"would exceed the {budget:.0f} s left of the demo's budget"
                 )
                 continue
         fresh = fm.problem(N, seed=seed)[0]  # its own object: no cached checks shared
@@ -215,7 +219,7 @@ def run(
     spread: float = 0.10,
     omegas: str = "0.2:3.0:24",
     scaling_max: int = 400,
-    budget: float = 110.0,
+    budget: float = 105.0,
     log: Callable | None = None,
 ) -> FormationDemo:
     """The whole showcase; ``budget`` [s] bounds the run (the scaling table adapts)."""
