@@ -27,6 +27,7 @@ from .errors import (
     StabilizabilityError,
     VerificationError,
 )
+from .parallel import RobustnessResult, SweepResult, robustness, sweep
 from .pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
 from .plant import AssumptionReport, GeneralizedPlant
 from .regulator import (
@@ -57,7 +58,9 @@ __all__ = [
     "RegulatorInfeasibleError",
     "RegulatorSolutionSet",
     "RiccatiError",
+    "RobustnessResult",
     "StabilizabilityError",
+    "SweepResult",
     "TargetPattern",
     "TransientCost",
     "VerificationError",
@@ -73,8 +76,10 @@ __all__ = [
     "oscillation",
     "ramp",
     "regulator_residual",
+    "robustness",
     "solve_dual_regulator",
     "solve_regulator",
+    "sweep",
     "transient_cost",
     "varrho",
 ]

@@ -5,6 +5,9 @@
     patterngen cost SPEC --controller CTRL.json [--json]
     patterngen check SPEC
     patterngen demo [cart-pendulum | double-integrator] [--out DIR]
+    patterngen demo formation [--agents N] [--out DIR]
+    patterngen sweep SPEC --set PATH=GRID [--set ...] [--workers K | --scheduler ADDR]
+                     --out DIR [--json]
 
 Every error is one line ``error: ...`` on stderr and exit status 2, never a traceback
 (set ``PATTERNGEN_DEBUG=1`` to see one).
@@ -25,6 +28,7 @@ import numpy as np
 
 from . import __version__
 from .analysis import transient_cost
+from .cli_sweep import add_sweep_parser
 from .design import METHODS, DesignResult, baseline, design
 from .design.baselines import KINDS as BASELINES
 from .errors import DimensionError, PatterngenError
@@ -174,7 +178,28 @@ def _cmd_check(args) -> int:
     return 0
 
 
+class _DefaultOut(str):
+    """The --out default: ``demo-out``, except ``demo-formation`` for ``demo formation``."""
+
+
 def _cmd_demo(args) -> int:
+    formation_only = {"--agents": args.agents, "--scaling-max": args.scaling_max}
+    if args.name != "formation":
+        given = [k for k, v in formation_only.items() if v is not None]
+        if args.workers is not None:
+            given.append("--workers")
+        if given:
+            raise _UsageError(f"{', '.join(given)} apply to 'demo formation' only")
+    if args.name == "formation":
+        from .cli_sweep import demo_formation
+
+        out = "demo-formation" if isinstance(args.out, _DefaultOut) else args.out
+        return demo_formation(
+            Path(out),
+            agents=6 if args.agents is None else args.agents,
+            workers=2 if args.workers is None else args.workers,
+            scaling_max=400 if args.scaling_max is None else args.scaling_max,
+        )
     if args.name == "cart-pendulum":
         return _demo_cart_pendulum(Path(args.out))
     return _demo_double_integrator()
@@ -331,20 +356,37 @@ def build_parser() -> argparse.ArgumentParser:
     k = sub.add_parser("check", help="report which of Assumptions 2 and 3 hold")
     k.add_argument("spec")
     k.set_defaults(func=_cmd_check)
+    add_sweep_parser(sub)
     m = sub.add_parser("demo", help="run a built-in example")
     m.add_argument(
         "name",
         nargs="?",
         default="cart-pendulum",
-        choices=("cart-pendulum", "double-integrator"),
+        choices=("cart-pendulum", "double-integrator", "formation"),
         help="cart-pendulum (default): reproduce Figs. 3-7 of Section V into --out; "
-        "double-integrator: print a design summary",
+        "double-integrator: print a design summary; formation: N heterogeneous agents in "
+        "a travelling wave (trajectories, re-phasing, baselines, robustness, ω sweep, "
+        "scaling table, summary.json, spec.json), under two minutes",
     )
     m.add_argument(
         "--out",
-        default="demo-out",
+        default=_DefaultOut("demo-out"),
         metavar="DIR",
-        help="output directory of the cart-pendulum demo (default: demo-out)",
+        help="output directory (default: demo-out; demo-formation for formation)",
+    )
+    m.add_argument("--agents", type=int, metavar="N", help="formation: agents (default 6)")
+    m.add_argument(
+        "--workers",
+        type=int,
+        metavar="K",
+        help="formation: Dask workers for robustness and sweep (default 2; 0: serial)",
+    )
+    m.add_argument(
+        "--scaling-max",
+        type=int,
+        metavar="N",
+        help="formation: largest N of the design-time table (default 400; sizes that "
+        "would not fit the two-minute budget are skipped and listed)",
     )
     m.set_defaults(func=_cmd_demo)
     return parser
