@@ -130,6 +130,15 @@ class Engine:
         return out
 
 
+def _client_description(client) -> str:
+    """``"Dask, 2 workers"`` (the workers the client sees), or ``"Dask client"``."""
+    try:
+        workers = len(client.scheduler_info().get("workers", {}))
+    except Exception:  # a client that cannot answer now: say less
+        return "Dask client"
+    return f"Dask, {workers} worker{'s' if workers != 1 else ''}"
+
+
 @contextmanager
 def open_engine(
     *,
@@ -174,7 +183,7 @@ def open_engine(
     if workers is not None and (not isinstance(workers, int) or workers < 0):
         raise ValueError(f"workers should be an integer ≥ 0, got {workers!r}")
     if client is not None:
-        yield Engine("client", f"Dask client {getattr(client, 'scheduler', '')}".strip(), client)
+        yield Engine("client", _client_description(client), client)
         return
     if workers == 0:
         yield Engine("serial", "serial, in this process")

@@ -28,6 +28,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..design import DesignResult, baseline, design
 from ..design.h2 import riccati_pair
@@ -48,8 +49,10 @@ __all__ = [
 
 #: Sizes of the scaling table (n = 2N).
 SCALING_SIZES = (10, 25, 50, 100, 200, 400)
-#: Exponent of the time prediction of :func:`scaling` (a margin over the O(n³) work).
-PREDICT_POWER = 4
+#: Exponent of the time prediction of :func:`scaling`: the work is O(n³), measured with BLAS
+#: pinned to one thread (N = 200 → 400: 6.9 s → 50 s, 7.3×); unpinned, on the loaded
+#: machine, the same step was seen to take 21×.
+PREDICT_POWER = 3
 #: Fitting window for the phases: this many periods at the end of a segment.
 FIT_PERIODS = 3
 
@@ -174,39 +177,40 @@ def scaling(
 
     A size whose predicted time would end past ``budget`` seconds is skipped, with the
     reason. The prediction scales the last measured time by (n/n_last)^PREDICT_POWER: the
-    work is O(n³), but on a shared 2-core machine N = 200 → 400 was seen to take 21× (not
-    8×) longer, so the prediction errs on the slow side.
+    work is O(n³) and the table runs with BLAS pinned to one thread (with two threads on a
+    busy 2-core machine N = 200 → 400 was seen to take 21×, not 8×).
     """
     rows, skipped, spent, last = [], {}, 0.0, None
-    for N in sizes:
-        if last is not None:
-            guess = last[1] * (N / last[0]) ** PREDICT_POWER
-            if spent + guess > budget:
-                skipped[N] = (
-                    f"skipped: predicted {guess:.0f} s (n^{PREDICT_POWER} from N = {last[0]}) "
-                    f"would exceed the {budget:.0f} s left of the demo's budget"
-                )
-                continue
-        fresh = fm.problem(N, seed=seed)[0]  # its own object: no cached checks shared
-        plant, pat, X, U = fm.problem(N, seed=seed)
-        t0 = time.perf_counter()
-        riccati_pair(fresh)  # the two Riccati solves (47), as the design makes them
-        t1 = time.perf_counter()
-        res = design(plant, pat, X=X, U=U)
-        t2 = time.perf_counter()
-        rows.append(
-            {
-                "N": N,
-                "n": 2 * N,
-                "design_seconds": t2 - t1,
-                "riccati_seconds": t1 - t0,
-                "cost": res.cost,
-            }
-        )
-        spent += t2 - t0
-        last = (N, t2 - t0)
-        if log is not None:
-            log(f"N = {N} (n = {2 * N}): design {t2 - t1:.2f} s, Riccati pair {t1 - t0:.2f} s")
+    with threadpool_limits(limits=1):  # as in benchmarks/: a shared 2-core machine
+        for N in sizes:
+            if last is not None:
+                guess = last[1] * (N / last[0]) ** PREDICT_POWER
+                if spent + guess > budget:
+                    skipped[N] = (
+                        f"skipped: predicted {guess:.0f} s (n^{PREDICT_POWER} from N = {last[0]}) "
+                        f"would exceed the {budget:.0f} s left of the demo's budget"
+                    )
+                    continue
+            fresh = fm.problem(N, seed=seed)[0]  # its own object: no cached checks shared
+            plant, pat, X, U = fm.problem(N, seed=seed)
+            t0 = time.perf_counter()
+            riccati_pair(fresh)  # the two Riccati solves (47), as the design makes them
+            t1 = time.perf_counter()
+            res = design(plant, pat, X=X, U=U)
+            t2 = time.perf_counter()
+            rows.append(
+                {
+                    "N": N,
+                    "n": 2 * N,
+                    "design_seconds": t2 - t1,
+                    "riccati_seconds": t1 - t0,
+                    "cost": res.cost,
+                }
+            )
+            spent += t2 - t0
+            last = (N, t2 - t0)
+            if log is not None:
+                log(f"N = {N} (n = {2 * N}): design {t2 - t1:.2f} s, Riccati pair {t1 - t0:.2f} s")
     return Scaling(tuple(rows), skipped)
 
 
