@@ -16,12 +16,15 @@ from hypothesis import settings
 
 import patterngen as pg
 
-# CI runs a fixed, reproducible set of examples (.ci/run sets HYPOTHESIS_PROFILE=ci), so a
-# submission lands or fails on its code and not on the draw; a developer's `make test`
-# explores new examples every run. Every test module builds its settings on this profile.
-settings.register_profile("ci", derandomize=True, print_blob=True)
-settings.register_profile("dev", print_blob=True)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+# `make test` (and CI, and a plain `pytest`) runs a fixed, derandomized set of draws and no
+# example database, so it cannot flake and never replays an old draw: a submission lands
+# or fails on its code. `make test-explore` (HYPOTHESIS_PROFILE=explore) draws new
+# examples every run; a hard draw it finds becomes an explicit @example in the test, with
+# the behaviour asserted. Every test module builds its settings on this profile.
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+settings.register_profile("explore", print_blob=True)
+settings.register_profile("dev", parent=settings.get_profile("explore"))  # the old name
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 PATTERN_KINDS = ("oscillation", "constant", "jordan", "mixture", "double-oscillation")
 

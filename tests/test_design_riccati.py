@@ -189,15 +189,23 @@ def test_rho_o_predicts_the_steady_state_from_any_initial_state(double_integrato
     assert np.allclose(state[: plant.n], X @ rho, atol=1e-9)
 
 
-@pytest.mark.parametrize(
-    "args", [(1494, 2, 1, 1, "double-oscillation"), (1228, 3, 1, 1, "mixture")]
-)
-def test_an_optimum_that_needs_unrealizable_gains_is_refused(args):
-    """r ≥ n: γ* → 0 needs ‖Ṽ‖ ~ 1e6–1e9 ‖𝓕‖. The Appendix D algebra still "verifies" such a
+def test_an_optimum_that_needs_unrealizable_gains_is_refused():
+    """r ≥ n: γ* → 0 needs ‖Ṽ‖ ~ 1e6 ‖𝓕‖. The Appendix D algebra still "verifies" such a
     design, so the route escalates to the independent check, which it fails."""
-    plant, pattern, X, U = random_problem(*args)
+    plant, pattern, X, U = random_problem(1494, 2, 1, 1, "double-oscillation")
     with pytest.raises(pg.VerificationError, match="generator gain"):
         pg.design(plant, pattern, X=X, U=U)
+
+
+def test_an_optimum_with_huge_gains_is_returned_with_its_honest_accuracy():
+    """r = n, ‖Ṽ‖ ~ 1e9 ‖𝓕‖: the two evaluations agree (to 1.4e-4), but the loop is so
+    ill-conditioned that the cost is known only to its stated accuracy, which says so."""
+    plant, pattern, X, U = random_problem(1228, 3, 1, 1, "mixture")
+    with pytest.warns(pg.errors.ConditioningWarning, match="relative accuracy"):
+        res = pg.design(plant, pattern, X=X, U=U)
+    assert res.details["generator_gain_ratio"] > 1e8 and res.accuracy > 1e-6
+    tc = pg.transient_cost(plant, pattern, res.controller, X=X)
+    assert abs(tc.cost - res.cost) <= res.accuracy * res.cost  # the bound covers the error
 
 
 def test_a_fragile_but_confirmed_optimum_is_returned_with_a_warning():

@@ -28,6 +28,7 @@ import numpy as np
 
 from . import __version__
 from .analysis import transient_cost
+from .cli_output import png_bytes, prepare_out, write_files
 from .cli_sweep import add_sweep_parser
 from .design import METHODS, DesignResult, baseline, design
 from .design.baselines import KINDS as BASELINES
@@ -212,18 +213,16 @@ GIF_FPS = 10
 
 
 def _demo_cart_pendulum(out: Path) -> int:
-    """Section V of the paper: Figs. 3–7, an animated GIF and summary.json in ``out``."""
+    """Section V of the paper: Figs. 3–7, an animated GIF and summary.json in ``out``.
+
+    Everything is computed and drawn first; the seven files are then written, each
+    atomically (:mod:`patterngen.cli_output`); nothing else in ``out`` is touched.
+    """
     import tempfile
     import time
 
     start = time.perf_counter()
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-"):
-            pass
-    except OSError as e:
-        raise OSError(f"--out {out}: cannot create or write this directory ({e})") from e
-
+    prepare_out(out)
     steps = 6
 
     def step(k: int, message: str) -> None:
@@ -241,38 +240,37 @@ def _demo_cart_pendulum(out: Path) -> int:
     rp = rc.replanning()
     step(3, "Figs. 6/7: nonlinear plant (50), linear (48) vs the Hopf generator (54)")
     na = rc.nonlinear_augmentation()
-    step(4, "drawing and writing fig3.png … fig7.png")
+    step(4, "drawing fig3 … fig7")
     from . import plotting
     from .animation import fig6_7_animation
 
-    written = []
-    for name, make, data in (
-        ("fig3", plotting.fig3, f3),
-        ("fig4", plotting.fig4, rp),
-        ("fig5", plotting.fig5, rp),
-        ("fig6", plotting.fig6, na),
-        ("fig7", plotting.fig7, na),
-    ):
-        path = out / f"{name}.png"
-        make(data).savefig(path, dpi=DEMO_DPI)
-        written.append(path)
+    files = {
+        f"{name}.png": png_bytes(make(data), dpi=DEMO_DPI)
+        for name, make, data in (
+            ("fig3", plotting.fig3, f3),
+            ("fig4", plotting.fig4, rp),
+            ("fig5", plotting.fig5, rp),
+            ("fig6", plotting.fig6, na),
+            ("fig7", plotting.fig7, na),
+        )
+    }
     frames = fig6_7_animation(na)
-    step(5, f"writing fig6_7.gif ({frames.frame_count} frames)")
+    step(5, f"drawing fig6_7.gif ({frames.frame_count} frames)")
     from matplotlib.animation import PillowWriter
 
     writer = PillowWriter(fps=GIF_FPS)
-    gif = out / "fig6_7.gif"
-    with writer.saving(frames.fig, str(gif), dpi=frames.fig.dpi):
-        for k in range(frames.frame_count):
-            frames.update(k)
-            writer.grab_frame()
-    written.append(gif)
-    step(6, "writing summary.json")
+    with tempfile.TemporaryDirectory() as tmp:  # Pillow writes to a path: a private one
+        gif = Path(tmp) / "fig6_7.gif"
+        with writer.saving(frames.fig, str(gif), dpi=frames.fig.dpi):
+            for k in range(frames.frame_count):
+                frames.update(k)
+                writer.grab_frame()
+        files["fig6_7.gif"] = gif.read_bytes()
+    step(6, "writing the files")
     summary = rc.summary(f3, rp, na)
     summary["elapsed_seconds"] = round(time.perf_counter() - start, 2)
-    path = out / "summary.json"
-    path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    written.append(path)
+    files["summary.json"] = (json.dumps(summary, indent=2) + "\n").encode("utf-8")
+    written = write_files(out, files)
     _print_demo_summary(summary, written)
     return 0
 

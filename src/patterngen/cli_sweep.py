@@ -8,15 +8,14 @@ are touched in DIR.
 
 from __future__ import annotations
 
-import io
 import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-__all__ = ["SWEEP_HELP", "add_sweep_parser", "cmd_sweep", "prepare_out", "write_files"]
+from .cli_output import png_bytes, prepare_out, write_files
+
+__all__ = ["SWEEP_HELP", "add_sweep_parser", "cmd_sweep"]
 
 SWEEP_HELP = """\
 Design at every point of a parameter grid (each a full, verified pg.design), in parallel
@@ -78,39 +77,6 @@ def add_sweep_parser(sub) -> None:
     s.add_argument("--out", required=True, metavar="DIR", help="output directory")
     s.add_argument("--json", action="store_true", help="also write sweep.json and print it")
     s.set_defaults(func=cmd_sweep)
-
-
-def prepare_out(out: Path) -> None:
-    """Create ``out`` and check that it is writable (one-line OSError otherwise)."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-"):
-            pass
-    except OSError as e:
-        raise OSError(f"--out {out}: cannot create or write this directory ({e})") from e
-
-
-def write_files(out: Path, files: dict[str, bytes]) -> list[Path]:
-    """Write ``{name: bytes}`` into ``out``, each atomically (temporary file, os.replace)."""
-    written = []
-    for name, data in files.items():
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-            os.replace(tmp, out / name)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        written.append(out / name)
-    return written
-
-
-def png_bytes(fig, dpi: int = 110) -> bytes:
-    """A matplotlib Figure as PNG bytes."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
 
 
 class Progress:

@@ -25,7 +25,13 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._arrays import as_matrix, frozen, relative_residual
-from .errors import DimensionError, RegulatorInfeasibleError, RiccatiError
+from .errors import (
+    DetectabilityError,
+    DimensionError,
+    RegulatorInfeasibleError,
+    RiccatiError,
+    StabilizabilityError,
+)
 from .linalg.riccati import care
 from .linalg.sylvester import PatternSylvester
 from .pattern import TargetPattern
@@ -209,7 +215,7 @@ def _feedback_system(plant, pattern, K):
     for i in range(nu):
         for j in range(r):
             R[:, j, i * r + j] = -B2[:, i]  # (A + B2K)X − XΛ = −B2 Ũ, Ũ = E_ij
-    Xb = PatternSylvester(A + B2 @ K, pattern.Lam).solve(R)  # (n, r, m)
+    Xb = _sylvester(A + B2 @ K, pattern.Lam, "A + B2𝒦", "(A, B2)").solve(R)  # (n, r, m)
     Ub = np.einsum("un,nrm->urm", K, Xb) + np.eye(m).reshape(nu, r, m)  # U = K X + Ũ
     Lx = Xb.reshape(n * r, m)
     Lu = Ub.reshape(nu * r, m)
@@ -238,6 +244,28 @@ def _kron_system(plant, pattern):
         return Lx, Lu, top, np.zeros(n * r)
     bottom = np.hstack([np.kron(plant.Cp, Ir), np.kron(plant.Dp, Ir)])
     return Lx, Lu, np.vstack([top, bottom]), np.concatenate([np.zeros(n * r), pattern.Pi.ravel()])
+
+
+def _sylvester(M, Lam, closed: str, pair: str) -> PatternSylvester:
+    """PatternSylvester(M, Λ), its overlap error as the assumption it means.
+
+    M is a closed loop that the Riccati checks called stable; a numerical overlap with
+    eig(Λ) ⊂ closed right half-plane means it is stable only to rounding: the pair is
+    nearly not stabilizable (detectable) at a mode of the pattern.
+    """
+    try:
+        return PatternSylvester(M, Lam)
+    except np.linalg.LinAlgError as e:
+        control = pair == "(A, B2)"
+        error = StabilizabilityError if control else DetectabilityError
+        raise error(
+            f"{pair} is numerically not {'stabilizable' if control else 'detectable'}"
+            f" at a mode of the pattern: the stabilized {closed} keeps an eigenvalue within "
+            f"rounding of an eigenvalue of Λ ({e}); make that mode better controllable "
+            "(observable), or scale the plant",
+            assumption="3(ii)",
+            matrix=pair,
+        ) from e
 
 
 def _affine_solution(G, g, pattern):
@@ -289,7 +317,7 @@ def dual_regulator_basis(A, C2, Lam, F) -> np.ndarray:
     for i in range(r):
         for j in range(ny):
             R[:, i, i * ny + j] = C2[j, :]  # (A+FC2)ᵀ Yᵀ − Yᵀ Λᵀ = C2ᵀ Ṽᵀ, Ṽ = E_ij
-    Yt = PatternSylvester((A + F @ C2).T, Lam.T).solve(R)  # (n, r, m) = Yᵀ per basis
+    Yt = _sylvester((A + F @ C2).T, Lam.T, "A + 𝓕C2", "(C2, A)").solve(R)  # (n, r, m) = Yᵀ
     return np.transpose(Yt, (2, 1, 0))
 
 

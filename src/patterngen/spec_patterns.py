@@ -97,7 +97,7 @@ def _one(block, where: str) -> TargetPattern:
     if not isinstance(block, Mapping):
         raise DimensionError(f"{where}: should be a table {{kind = ..., ...}}, got {block!r}")
     kind = block.get("kind")
-    if kind not in BUILDER_FIELDS:
+    if not isinstance(kind, str) or kind not in BUILDER_FIELDS:
         raise DimensionError(
             f"{where}: unknown kind {kind!r}; choose one of {sorted(BUILDER_FIELDS)}"
             + (" (the key 'kind' is missing)" if "kind" not in block else "")

@@ -30,6 +30,9 @@ __all__ = ["AdmissibilityReport", "TransientCost", "check_admissible", "transien
 
 #: Relative residual below which ``S11 M = M Λ`` and ``Π = H X_cl`` count as satisfied.
 EIGENSTRUCTURE_RTOL = 1e-7
+#: Safety factor on the first-order error eps·‖A_cl‖_F·κ(λ) of a computed eigenvalue, in
+#: the certificate that every transient mode is stable.
+STABILITY_FACTOR = 10.0
 #: Largest condition number of M for X_cl = Q1 M to count as full column rank.
 RANK_COND_MAX = 1e9
 
@@ -191,7 +194,10 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
     """Split the spectrum by count and gap, then test (3). Returns (report, parts)."""
     A = cl.A
     N, r = A.shape[0], pattern.r
-    eigs = np.linalg.eigvals(A)
+    # eigenvalues of the balanced A_bal = D⁻¹AD (D powers of 2: exactly similar), whose
+    # error bound eps‖A_bal‖κ_bal is what LAPACK attains (and often far below eps‖A‖κ)
+    A_bal, _ = sla.matrix_balance(A, permute=False)
+    eigs, vl, vr = sla.eig(A_bal, left=True, right=True)
     order = np.argsort(-eigs.real, kind="stable")
     scale = max(1.0, float(np.linalg.norm(A, 1)))
     if N < r:
@@ -199,21 +205,28 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
             "spectrum", f"the closed loop has {N} states, fewer than r = {r}", eigs, np.zeros(0)
         ), None
     pat, tra = eigs[order[:r]], eigs[order[r:]]
-    stab_tol = 1e-9 * scale
-    if tra.size and tra[0].real >= -stab_tol:
-        return _fail(
-            "spectrum",
-            f"besides the r = {r} pattern modes the closed loop has the mode "
-            f"{_fmt(tra[0])}, which is not stable by more than the resolution "
-            f"1e-9·‖A_cl‖₁ = {stab_tol:.2g} of the computed spectrum",
-            pat,
-            tra,
-        ), None
+    uncertain = 0.0  # > 0: the eigenvalue test cannot certify the slowest transient mode
+    if tra.size:
+        k = order[r]  # the slowest transient mode and the accuracy of its computed value
+        stab_tol = _eigenvalue_error(A_bal, vl[:, k], vr[:, k])
+        if tra[0].real >= 0:
+            return _fail(
+                "spectrum",
+                f"besides the r = {r} pattern modes the closed loop has the mode "
+                f"{_fmt(tra[0])}, which is not stable",
+                pat,
+                tra,
+            ), None
+        if tra[0].real >= -stab_tol:
+            uncertain = stab_tol  # decided below by a Lyapunov certificate
     mismatch = _match(pat, pattern.eigenvalues(), scale, pattern.Lam)
     if mismatch:
         return _fail("pattern modes", mismatch, pat, tra), None
     cut = (pat[-1].real + tra[0].real) / 2 if tra.size else -np.inf
-    T, Q, sdim = sla.schur(A, output="real", sort=lambda z: z.real > cut)
+    try:
+        T, Q, sdim = sla.schur(A, output="real", sort=lambda z: z.real > cut)
+    except np.linalg.LinAlgError:  # reordering changed the eigenvalues across the cut
+        sdim = -1
     if sdim != r:
         return _fail(
             "spectrum",
@@ -223,6 +236,17 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
             tra,
         ), None
     S11, S12, S22 = T[:r, :r], T[:r, r:], T[r:, r:]
+    if uncertain and not _lyapunov_certificate(S22, float(np.linalg.norm(A))):
+        return _fail(
+            "spectrum",
+            f"besides the r = {r} pattern modes the closed loop has the mode "
+            f"{_fmt(tra[0])}, which is not certified stable: it is closer to the imaginary "
+            f"axis than the accuracy {uncertain:.2g} of its computed value "
+            f"({STABILITY_FACTOR:g}·eps·‖A_cl‖_F·κ(λ), balanced), and no Lyapunov "
+            "certificate covers the rounding of the loop",
+            pat,
+            tra,
+        ), None
     Z = sla.solve_sylvester(S11, -S22, -S12) if N > r else np.zeros((r, 0))
     Q1 = Q[:, :r]
     bound = _rounding_bound(T, Q, r, scale)
@@ -233,6 +257,39 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
     Ycl = np.linalg.solve(M, np.hstack([np.eye(r), -Z]) @ Q.T)
     report = AdmissibilityReport(True, "", "", Xcl, Ycl, pat, tra, bound)
     return report, (Z, S22, Q, M)
+
+
+def _lyapunov_certificate(S22, a_norm: float) -> bool:
+    """Whether the transient block is Hurwitz with a margin that covers rounding.
+
+    With P from ``S22 P + P S22ᵀ = −I``: if P ≻ 0 and ``‖S22 P + P S22ᵀ + I‖₂ +
+    2 STABILITY_FACTOR eps ‖A_cl‖_F ‖P‖₂ < 1``, then every matrix within
+    STABILITY_FACTOR·eps·‖A_cl‖_F of S22 is Hurwitz (Lyapunov: (S + E)P + P(S + E)ᵀ ≺ 0),
+    the computed S22 and the rounding of the closed loop included. Unlike the eigenvalue
+    bound this does not depend on how the perturbation aligns with ill-conditioned
+    eigenvectors, only on its size.
+    """
+    try:
+        P = sla.solve_continuous_lyapunov(S22, -np.eye(S22.shape[0]))
+    except (np.linalg.LinAlgError, ValueError):
+        return False
+    P = (P + P.T) / 2
+    if not np.all(np.isfinite(P)):
+        return False
+    w = np.linalg.eigvalsh(P)
+    residual = np.linalg.norm(S22 @ P + P @ S22.T + np.eye(S22.shape[0]), 2)
+    rounding = 2 * STABILITY_FACTOR * np.finfo(float).eps * a_norm * w[-1]
+    return bool(w[0] > 0 and residual + rounding < 1.0)
+
+
+def _eigenvalue_error(A, left, right) -> float:
+    """``STABILITY_FACTOR · eps · ‖A‖_F · κ(λ)`` with κ(λ) = ‖ℓ‖‖x‖/|ℓᴴx|: how far the
+    computed eigenvalue of (left, right) eigenvectors (ℓ, x) may be from the true one
+    (first-order perturbation theory; κ = ∞ for a defective eigenvalue). A transient mode
+    closer to the imaginary axis than this is not certified stable."""
+    dot = abs(np.vdot(left, right))
+    kappa = np.linalg.norm(left) * np.linalg.norm(right) / dot if dot > 0 else math.inf
+    return STABILITY_FACTOR * np.finfo(float).eps * float(np.linalg.norm(A)) * kappa
 
 
 def _rounding_bound(T, Q, r, scale):

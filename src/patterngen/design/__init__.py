@@ -10,6 +10,7 @@ from ..normalize import is_regular, require_regular
 from .baselines import baseline
 from .common import check_types
 from .lmi import design_lmi
+from .memory import check_memory
 from .problem1 import design_problem1
 from .result import DesignResult
 from .riccati import design_riccati, varrho
@@ -141,6 +142,8 @@ def design(
     """
     if method not in METHODS:
         raise ValueError(f"unknown design method {method!r}; choose one of {METHODS}")
+    check_types(plant, pattern)
+    check_memory(plant, pattern)  # refuse up front what cannot fit
     if xu not in ("min-norm", "optimal"):
         raise ValueError(f"xu should be 'min-norm' or 'optimal', got {xu!r}")
     if xu == "optimal" and X is None and U is None:

@@ -230,15 +230,15 @@ def design_problem1(
                 break
             R *= EXPANSION
             runs.append(local("continued (box × 100)", best.theta, R))
-    refused = []
+    refused, caught = [], []
     for run in sorted(runs, key=lambda r: r.cost):
         X, U = sol.point(run.theta)
         reg = regulator_residual(plant, pattern, X, U)
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("error", ConditioningWarning)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", ConditioningWarning)
                 result = design_at(setup, X, U, reg, verify="full")
-        except (PatterngenError, ConditioningWarning) as e:
+        except PatterngenError as e:
             refused.append(f"end point at γ* = {run.cost:.6g}: {e}")
             continue
         break
@@ -247,6 +247,8 @@ def design_problem1(
             "Problem 1: no end point of the search gave a verified design; "
             + "; ".join(refused[:3])
         )
+    for w in caught:  # the returned design's own warnings (accuracy, fragile gains)
+        warnings.warn(w.message, w.category, stacklevel=3)
     unbounded = k > 0 and min(runs, key=lambda r: r.cost).on_box
     report = Problem1Report(
         dimension=k,

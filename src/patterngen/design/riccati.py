@@ -173,7 +173,10 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         if fragile
         else ""
     )
-    _check({**residuals, **{k: abs(g) / ref for k, g in gaps.items()}}, why)
+    _check(residuals, why)  # (25) and the optimality of Ṽ: refuse outright
+    # the two expressions of ϱ and the least squares disagree on the LQG scale: rounding
+    # (ill-conditioned 𝒫, 𝒬) or broken algebra; the independent check decides which
+    inconsistent = [k for k, g in gaps.items() if not abs(g) / ref <= COST_RTOL]
     controller = controller_48(plant, pattern, X, U, pair.K, pair.F, Vt)
     lqr_eigs, kal_eigs = pair.lqr.closed_loop_eigenvalues, pair.kal.closed_loop_eigenvalues
     poles = np.concatenate([lqr_eigs, pattern.eigenvalues(), kal_eigs])
@@ -186,7 +189,7 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         np.concatenate([lqr_eigs, kal_eigs]),
     )
     details = {"cost_dual": dual, "cost_h2": h2, "generator_gain_ratio": gain}
-    if verify == "full" or fragile or accuracy > LOOSE:
+    if verify == "full" or fragile or inconsistent or accuracy > LOOSE:
         tc = transient_cost(plant, pattern, controller, X=X)
         if tc.cost is None or not np.isfinite(tc.cost):
             raise VerificationError(
@@ -199,10 +202,11 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         # (tc's own: AdmissibilityReport.rounding_bound) and on the LQG scale too
         rb = tc.admissibility.rounding_bound
         if gap > max(COST_RTOL, accuracy + rb) and abs(tc.cost - primal) / ref > COST_RTOL:
+            broken = f" (self-checks {inconsistent} also failed)" if inconsistent else ""
             raise VerificationError(
                 f"Theorem 2 cost {primal:.10g} disagrees with the independent "
                 f"transient_cost {tc.cost:.10g} (relative {gap:.1e}, beyond both error "
-                f"bounds {accuracy:.1e} and {rb:.1e}){why}"
+                f"bounds {accuracy:.1e} and {rb:.1e}){broken}{why}"
             )
         accuracy = min(accuracy, independent_bound(primal, tc, floor))
     if fragile:
@@ -253,12 +257,7 @@ def _loop_norm_bound(plant, controller) -> float:
 
 
 def _check(residuals: dict[str, float], why: str = "") -> None:
-    limits = {
-        "dual_regulator": DUAL_RTOL,
-        "optimality": 1e-8,
-        "cost_primal_dual": COST_RTOL,
-        "cost_least_squares": COST_RTOL,
-    }
+    limits = {"dual_regulator": DUAL_RTOL, "optimality": 1e-8}
     for key, limit in limits.items():
         if not residuals[key] <= limit:
             raise VerificationError(
