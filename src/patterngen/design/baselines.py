@@ -33,6 +33,7 @@ from ..errors import VerificationError
 from ..linalg.sylvester import PatternSylvester
 from ..normalize import regular_form
 from ..regulator import dual_regulator_residual
+from .accuracy import cost_floor, relative, warn_inaccurate
 from .common import check_types, resolve_xu
 from .controller import controller_48
 from .h2 import riccati_pair
@@ -127,6 +128,12 @@ def baseline(
             f"the {kind} baseline's cost ϱ(Y, V) = {primal:.10g} (dual {dual:.10g}) "
             f"disagrees with transient_cost {tc.cost:.10g} (relative {gap:.1e})"
         )
+    # the cost is transient_cost's: as accurate as its own separation bound, or as the
+    # independent ϱ(Y, V) agrees with it (to the primal–dual disagreement of ϱ)
+    floor = cost_floor(h2)
+    pd = relative(primal - dual, primal, floor)
+    accuracy = min(tc.admissibility.rounding_bound, relative(tc.cost - primal, tc.cost, floor) + pd)
+    warn_inaccurate(accuracy, float(tc.cost), floor, f"the {kind} baseline", stacklevel=3)
     residuals = {
         "riccati_P": pair.lqr.residual,
         "riccati_Q": pair.kal.residual,
@@ -159,4 +166,5 @@ def baseline(
         residuals=residuals,
         verification="full",
         details={"cost_varrho": primal, "cost_dual": dual, "cost_h2": h2},
+        accuracy=accuracy,
     )

@@ -57,6 +57,7 @@ from ..linalg.riccati import care
 from ..normalize import require_regular
 from ..plant import GeneralizedPlant
 from ..regulator import dual_regulator_residual
+from .accuracy import cost_floor, independent_bound, warn_inaccurate
 from .common import check_types, resolve_xu
 from .result import DesignResult
 
@@ -169,6 +170,9 @@ def design_state_feedback(
             f"Corollary 1 cost tr(B1ᵀ𝒫ₓB1) = {cost:.10g} disagrees with the independent "
             f"transient_cost {tc.cost:.10g} (relative {gap:.1e}); the design was not returned"
         )
+    # the formula tr(B1ᵀ𝒫ₓB1) against the independent evaluation (module docstring)
+    accuracy = independent_bound(cost, tc, cost_floor(cost_49))
+    warn_inaccurate(accuracy, cost, cost_floor(cost_49), "Corollary 1", stacklevel=3)
     residuals = {
         "riccati_P": lqr.residual,
         **reg,
@@ -200,6 +204,7 @@ def design_state_feedback(
         residuals=residuals,
         verification="full",
         details={"cost_49": cost_49, "cost_reduction": cost_49 - cost},
+        accuracy=accuracy,
     )
 
 
