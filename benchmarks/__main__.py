@@ -46,6 +46,13 @@ def main(argv=None) -> int:
     print(head, file=sys.stderr)
     step("Riccati back ends, one verified CARE (the choice of `auto`)", suite.backends_by_size, ns)
     d_rows = step("Design against its two Riccati solves", suite.design_vs_riccati, ns)
+    step(
+        "A regular plant (weights D1ᵀD1 ≠ I, D2D2ᵀ ≠ I, both cross terms) against its two "
+        "Riccati solves",
+        suite.design_vs_riccati,
+        [n for n in ns if 200 <= n <= 800],
+        suite.regular_chain,
+    )
     s_rows = step(
         "Fast Riccati back end against scipy's CARE (whole design)",
         suite.fast_vs_scipy,

@@ -22,10 +22,43 @@ def chain(n: int):
     return oscillator_chain(n // 2, stride=5)
 
 
+def regular_chain(n: int):
+    """The chain with non-identity weights and both cross terms (a regular plant).
+
+    D1 → D1·diag(0.5 … 2) and C1 += D1·K_c (so D1ᵀD1 ≠ I, D1ᵀC1 ≠ 0); measurement noise of
+    intensity 0.01 … 1 per sensor with B1 += L_c D2 (D2D2ᵀ ≠ I, B1D2ᵀ ≠ 0); seeded.
+    """
+    plant, pattern = chain(n)
+    rng = np.random.default_rng(n)
+    nu, ny = plant.n_u, plant.n_y
+    Su = np.diag(rng.uniform(0.5, 2.0, nu))
+    Sy = np.diag(rng.uniform(0.1, 1.0, ny))
+    Kc = 0.1 * rng.standard_normal((nu, plant.n))
+    Lc = 0.1 * rng.standard_normal((plant.n, ny))
+    regular = pg.GeneralizedPlant(
+        A=plant.A,
+        B1=plant.B1 + Lc @ Sy @ plant.D2,
+        B2=plant.B2,
+        C1=plant.C1 + plant.D1 @ Kc,
+        D1=plant.D1 @ Su,
+        C2=plant.C2,
+        D2=Sy @ plant.D2,
+        Cp=plant.Cp,
+        Dp=plant.Dp,
+    )
+    return regular, pattern
+
+
 def _two_cares(plant, backend):
-    A, B1, B2, C1, C2 = plant.A, plant.B1, plant.B2, plant.C1, plant.C2
-    care(A, B2, C1.T @ C1, backend=backend)
-    care(A.T, C2.T, B1 @ B1.T, backend=backend)
+    """The design's two Riccati equations (47), one after the other, as the design poses
+    them (normalized signals, cross terms when present)."""
+    from patterngen.normalize import regular_form
+
+    f = regular_form(plant)
+    p = f.plant
+    S_c, S_f = f.cross_terms
+    care(p.A, p.B2, p.C1.T @ p.C1, None, S_c, backend=backend)
+    care(p.A.T, p.C2.T, p.B1 @ p.B1.T, None, S_f, backend=backend)
 
 
 def _two_raw(plant, backend):
@@ -34,11 +67,11 @@ def _two_raw(plant, backend):
     cb.solve(backend, A.T, C2.T, B1 @ B1.T)
 
 
-def design_vs_riccati(ns):
+def design_vs_riccati(ns, system=chain):
     """design(...) against the two Riccati solves it performs, same back end."""
     rows = []
     for n in ns:
-        plant, pattern = chain(n)
+        plant, pattern = system(n)
         backend = choose_backend(n)
         pg.design(plant, pattern)  # warm-up (imports, caches)
         with threadpool_limits(1):
