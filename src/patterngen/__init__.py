@@ -13,6 +13,7 @@ from .analysis import (
     transient_cost,
 )
 from .design import DesignResult, baseline, design, varrho
+from .discretize import c2d
 from .errors import (
     AssumptionError,
     DetectabilityError,
@@ -25,6 +26,7 @@ from .errors import (
     RegulatorInfeasibleError,
     RiccatiError,
     StabilizabilityError,
+    TimebaseError,
     VerificationError,
 )
 from .pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
@@ -59,9 +61,11 @@ __all__ = [
     "RiccatiError",
     "StabilizabilityError",
     "TargetPattern",
+    "TimebaseError",
     "TransientCost",
     "VerificationError",
     "baseline",
+    "c2d",
     "check_admissible",
     "closed_loop",
     "combine",

@@ -34,6 +34,7 @@ __all__ = [
     "SimulationError",
     "SolverError",
     "StabilizabilityError",
+    "TimebaseError",
     "VerificationError",
 ]
 
@@ -44,6 +45,15 @@ class PatterngenError(Exception):
 
 class DimensionError(PatterngenError, ValueError):
     """A matrix has the wrong shape; the message names it and gives both shapes."""
+
+
+class TimebaseError(DimensionError):
+    """Objects disagree on their time base (``dt``), or a route does not support it.
+
+    The plant, the pattern and a controller must all be continuous (``dt = 0``) or all
+    discrete with the same sampling period; the LMI, state-feedback and baseline routes
+    exist only in continuous time.
+    """
 
 
 class NonFiniteError(PatterngenError, ValueError):

@@ -10,7 +10,9 @@ the plant in the signals (u', y') is
 
 with ``D1'ᵀD1' = I`` and ``D2'D2'ᵀ = I``; the cross terms ``D1'ᵀC1`` and ``B1D2'ᵀ`` stay.
 The transient cost (5) of a controller is the same in both signal sets (w and z are not
-touched), so the problem is the same problem. A solution of (9) maps as
+touched), so the problem is the same problem. The same holds in discrete time (the
+normalized plant keeps the plant's ``dt``), where a direct term ``D_K' `` of the controller
+maps as ``D_K = S_u D_K' S_y``. A solution of (9) maps as
 ``U' = S_u⁻¹ U`` (X unchanged); one of (25) as ``V = V' S_y`` (Y unchanged). A controller
 ``u' = K̊' y'`` is ``u = S_u K̊' S_y y`` in the user's signals.
 
@@ -159,5 +161,6 @@ def regular_form(plant: GeneralizedPlant) -> RegularForm:
         D2=S_y @ plant.D2,
         Cp=plant.Cp,
         Dp=None if plant.Dp is None else plant.Dp @ S_u,
+        dt=plant.dt,
     )
     return RegularForm(normalized, S_u, S_y, S_u_inv, S_y_inv, False)

@@ -2,7 +2,8 @@
 
 The closed loop must satisfy ``p(t) → Π e^{Λt} ρ_o`` (2) for some ``ρ_o`` that the
 controller is free to choose; Λ (r × r) is the temporal pattern and Π (n_p × r) the
-spatial one (Section II-B).
+spatial one (Section II-B). A discrete-time pattern (``dt > 0``) asks for
+``p_k → Π Λ^k ρ_o``; Assumption 1 then reads: no eigenvalue of Λ inside the unit circle.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._arrays import as_matrix
+from ._timebase import is_discrete, same_timebase, validate_dt
 from .errors import DimensionError, PatternAssumptionError
 
 __all__ = [
@@ -23,10 +25,12 @@ __all__ = [
     "exp_trajectory",
     "jordan",
     "oscillation",
+    "power_trajectory",
     "ramp",
 ]
 
-#: An eigenvalue of Λ with real part below ``−ASSUMPTION1_RTOL · max(1, ‖Λ‖)`` is stable.
+#: An eigenvalue of Λ with real part below ``−ASSUMPTION1_RTOL · max(1, ‖Λ‖)`` is stable
+#: (discrete time: with modulus below ``1 − ASSUMPTION1_RTOL · max(1, ‖Λ‖)``).
 ASSUMPTION1_RTOL = 1e-9
 
 
@@ -42,11 +46,16 @@ class TargetPattern:
     Pi : (n_p, r) array_like, optional
         The spatial pattern Π of the output ``p = Cp x + Dp u``. Without it, the pattern is
         fixed by an (X, U) that the user passes to the design.
+    dt : float or True, optional
+        The time base, as for :class:`~patterngen.GeneralizedPlant` (python-control's
+        ``dt``): ``0`` (default) for ``p(t) → Π e^{Λt} ρ_o``, a sampling period for
+        ``p_k → Π Λ^k ρ_o``. It must agree with the plant's.
 
     Raises
     ------
     PatternAssumptionError
-        If Λ has an eigenvalue with negative real part (Assumption 1).
+        If Λ has an eigenvalue with negative real part (Assumption 1), or, in discrete
+        time, an eigenvalue inside the unit circle (Assumption 1's discrete form).
     DimensionError, NonFiniteError
         For malformed matrices.
 
@@ -59,29 +68,26 @@ class TargetPattern:
     Traceback (most recent call last):
     ...
     patterngen.errors.PatternAssumptionError: Assumption 1 fails: Λ has the stable eigenvalue -1 ...
+    >>> TargetPattern([[-1.0]], dt=0.1).discrete  # λ = −1 is on the unit circle: a pattern
+    True
     """
 
     Lam: np.ndarray
     Pi: np.ndarray | None = None
+    dt: float | bool = 0.0
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "dt", validate_dt(self.dt))
         Lam = as_matrix(self.Lam, "Lam")
         r = Lam.shape[0]
         if Lam.shape != (r, r) or r == 0:
             raise DimensionError(f"matrix Lam (Λ) should be square and non-empty, got {Lam.shape}")
         eigs = np.linalg.eigvals(Lam)
         margin = ASSUMPTION1_RTOL * max(1.0, float(np.linalg.norm(Lam, 1)))
-        stable = eigs[eigs.real < -margin]
-        if stable.size:
-            lam = stable[np.argmin(stable.real)]
-            txt = f"{lam.real:.6g}" if lam.imag == 0 else f"{lam:.6g}"
-            raise PatternAssumptionError(
-                f"Assumption 1 fails: Λ has the stable eigenvalue {txt} (real part < 0); a "
-                "steady-state pattern cannot contain a decaying mode",
-                assumption="1",
-                matrix="Lam",
-                mode=complex(lam),
-            )
+        if self.discrete:
+            _assumption_1_discrete(eigs, margin)
+        else:
+            _assumption_1(eigs, margin)
         object.__setattr__(self, "Lam", Lam)
         if self.Pi is not None:
             object.__setattr__(
@@ -92,6 +98,11 @@ class TargetPattern:
     def r(self) -> int:
         """The pattern order r (size of Λ)."""
         return self.Lam.shape[0]
+
+    @property
+    def discrete(self) -> bool:
+        """Whether the pattern is a discrete-time one (``p_k → Π Λ^k ρ_o``)."""
+        return is_discrete(self.dt)
 
     @property
     def n_p(self) -> int | None:
@@ -105,7 +116,8 @@ class TargetPattern:
     def trajectory(self, t: np.ndarray, rho_o: np.ndarray, M: np.ndarray | None = None):
         """Evaluate ``M e^{Λt} ρ_o`` at the times ``t`` (``M`` defaults to Π, else I).
 
-        Returns an array of shape ``(len(t), rows of M)``.
+        In discrete time, ``M Λ^k ρ_o`` at the samples ``k = t / dt`` (``t`` are sample
+        indices when ``dt`` is True). Returns an array of shape ``(len(t), rows of M)``.
 
         Examples
         --------
@@ -114,7 +126,79 @@ class TargetPattern:
         1.0
         """
         M = (self.Pi if self.Pi is not None else np.eye(self.r)) if M is None else np.asarray(M)
+        if self.discrete:
+            return power_trajectory(self.Lam, sample_indices(t, self.dt), rho_o) @ M.T
         return exp_trajectory(self.Lam, t, rho_o) @ M.T
+
+
+def _assumption_1(eigs, margin) -> None:
+    """Assumption 1: no eigenvalue of Λ with ``Re λ < −margin``."""
+    stable = eigs[eigs.real < -margin]
+    if stable.size:
+        lam = stable[np.argmin(stable.real)]
+        txt = f"{lam.real:.6g}" if lam.imag == 0 else f"{lam:.6g}"
+        raise PatternAssumptionError(
+            f"Assumption 1 fails: Λ has the stable eigenvalue {txt} (real part < 0); a "
+            "steady-state pattern cannot contain a decaying mode",
+            assumption="1",
+            matrix="Lam",
+            mode=complex(lam),
+        )
+
+
+def _assumption_1_discrete(eigs, margin) -> None:
+    """Assumption 1 in discrete time: no eigenvalue of Λ with ``|λ| < 1 − margin``."""
+    inside = eigs[np.abs(eigs) < 1.0 - margin]
+    if inside.size:
+        lam = inside[np.argmin(np.abs(inside))]
+        txt = f"{lam.real:.6g}" if lam.imag == 0 else f"{lam:.6g}"
+        raise PatternAssumptionError(
+            f"Assumption 1 (discrete time) fails: Λ has the eigenvalue {txt} inside the unit "
+            f"circle (|λ| = {abs(lam):.6g} < 1); a steady-state pattern cannot contain a "
+            "decaying mode",
+            assumption="1",
+            matrix="Lam",
+            mode=complex(lam),
+        )
+
+
+def sample_indices(t, dt) -> np.ndarray:
+    """The sample indices ``k = t / dt`` of the times ``t`` (``t`` itself when dt is True).
+
+    Raises
+    ------
+    DimensionError
+        If a time is not a non-negative multiple of ``dt`` (to 1e-9 of a period).
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    k = t if dt is True else t / float(dt)
+    idx = np.rint(k)
+    if np.any(np.abs(k - idx) > 1e-9 * np.maximum(1.0, np.abs(k))) or np.any(idx < 0):
+        raise DimensionError(
+            f"discrete-time pattern: the times should be non-negative multiples of dt = {dt}"
+        )
+    return idx.astype(int)
+
+
+def power_trajectory(Lam: np.ndarray, k, rho_o) -> np.ndarray:
+    """``Λ^{k_j} ρ_o`` for every sample index ``k_j ≥ 0`` (rows): the discrete ``e^{Λt} ρ_o``.
+
+    Examples
+    --------
+    >>> power_trajectory(np.array([[1.0, 1.0], [0.0, 1.0]]), [2, 0, 1], [1.0, 0.5]).tolist()
+    [[2.0, 0.5], [1.0, 0.5], [1.5, 0.5]]
+    """
+    k = np.atleast_1d(np.asarray(k, dtype=int))
+    Lam = np.asarray(Lam, dtype=float)
+    rho = np.asarray(rho_o, dtype=float).reshape(Lam.shape[0])
+    out = np.empty((k.size, rho.size))
+    state, now = rho, 0
+    for j in np.argsort(k, kind="stable"):
+        for _ in range(int(k[j]) - now):
+            state = Lam @ state  # ξ_{k+1} = Λ ξ_k
+        now = int(k[j])
+        out[j] = state
+    return out
 
 
 def exp_trajectory(Lam: np.ndarray, t, rho_o) -> np.ndarray:
@@ -212,7 +296,8 @@ def ramp(direction: Sequence[float] | None = None) -> TargetPattern:
 def combine(*patterns: TargetPattern) -> TargetPattern:
     """Block-diagonal combination: ``Λ = diag(Λ₁, Λ₂, …)``, ``Π = [Π₁ Π₂ …]``.
 
-    Either every part has a Π (with the same number of rows) or none has.
+    Either every part has a Π (with the same number of rows) or none has; all parts must
+    have the same time base, which the combination keeps.
 
     Examples
     --------
@@ -222,13 +307,18 @@ def combine(*patterns: TargetPattern) -> TargetPattern:
     """
     if not patterns:
         raise DimensionError("combine() needs at least one pattern")
+    dt = patterns[0].dt
+    if not all(same_timebase(dt, p.dt) for p in patterns):
+        raise DimensionError(
+            f"combine(): the parts have different time bases {[p.dt for p in patterns]}"
+        )
     Lam = sla.block_diag(*(p.Lam for p in patterns))
     with_pi = [p.Pi is not None for p in patterns]
     if all(with_pi):
         rows = {p.Pi.shape[0] for p in patterns}
         if len(rows) != 1:
             raise DimensionError(f"combine(): the parts' Π have different numbers of rows {rows}")
-        return TargetPattern(Lam, np.hstack([p.Pi for p in patterns]))
+        return TargetPattern(Lam, np.hstack([p.Pi for p in patterns]), dt=dt)
     if any(with_pi):
         raise DimensionError("combine(): either every part has a Π or none has")
-    return TargetPattern(Lam)
+    return TargetPattern(Lam, dt=dt)

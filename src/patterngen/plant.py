@@ -2,6 +2,10 @@
 
     ẋ = A x + B1 w + B2 u,   p = Cp x + Dp u,   z = C1 x + D1 u,   y = C2 x + D2 w.   (1)
 
+With ``dt > 0`` (python-control's meaning) the plant is the discrete-time
+``x⁺ = A x + B1 w + B2 u`` with the same outputs, and every "stable" below means "inside the
+unit circle" (:mod:`patterngen.design.discrete`).
+
 Ludeke & Iwasaki, "Linear Optimal Control for Autonomous Pattern Generation", IEEE TAC,
 doi:10.1109/TAC.2023.3326866.
 """
@@ -14,6 +18,7 @@ from functools import cached_property
 import numpy as np
 
 from ._arrays import as_matrix
+from ._timebase import is_discrete, validate_dt
 from .errors import (
     AssumptionError,
     DetectabilityError,
@@ -53,6 +58,10 @@ class GeneralizedPlant:
         and (X, U) is to be computed from the regulator equation (9).
     Dp : (n_p, n_u) array_like, optional
         Defaults to zero when ``Cp`` is given.
+    dt : float or True, optional
+        The time base, as python-control's ``dt``: ``0`` (default) for the continuous
+        plant (1), a sampling period ``dt > 0`` (or ``True``, period unspecified) for the
+        discrete plant ``x⁺ = A x + B1 w + B2 u``.
 
     Raises
     ------
@@ -60,6 +69,8 @@ class GeneralizedPlant:
         If a matrix does not have the shape implied by ``A``, ``B1``, ``B2``, ``C1``, ``C2``.
     NonFiniteError
         If a matrix holds NaN or Inf.
+    TimebaseError
+        If ``dt`` is negative, not finite or not a number.
 
     Examples
     --------
@@ -79,8 +90,10 @@ class GeneralizedPlant:
     D2: np.ndarray
     Cp: np.ndarray | None = None
     Dp: np.ndarray | None = None
+    dt: float | bool = 0.0
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "dt", validate_dt(self.dt))
         A = as_matrix(self.A, "A")
         n = A.shape[0]
         if A.shape != (n, n):
@@ -108,6 +121,11 @@ class GeneralizedPlant:
             strict=True,
         ):
             object.__setattr__(self, name, value)
+
+    @property
+    def discrete(self) -> bool:
+        """Whether the plant is discrete-time (``dt > 0`` or ``dt = True``)."""
+        return is_discrete(self.dt)
 
     @property
     def matrices(self) -> tuple[np.ndarray, ...]:
@@ -152,7 +170,8 @@ class GeneralizedPlant:
 
         The partition follows python-control's ``h2syn(P, nmeas, ncon)``: the last
         ``ncon`` inputs are ``u`` and the last ``nmeas`` outputs are ``y``. The blocks
-        ``D11`` (z from w) and ``D22`` (y from u) must be zero, as in (1).
+        ``D11`` (z from w) and ``D22`` (y from u) must be zero, as in (1). The plant takes
+        the time base ``P.dt``.
 
         Examples
         --------
@@ -183,11 +202,12 @@ class GeneralizedPlant:
             D2=D[nz:, :nw],
             Cp=Cp,
             Dp=Dp,
+            dt=getattr(P, "dt", 0) or 0,
         )
 
     @classmethod
     def from_lqg(
-        cls, A, B, C, *, Q, R, N=None, G=None, QN, RN, NN=None, Cp=None, Dp=None
+        cls, A, B, C, *, Q, R, N=None, G=None, QN, RN, NN=None, Cp=None, Dp=None, dt=0.0
     ) -> GeneralizedPlant:
         """Build the plant from LQG weights, in python-control's conventions.
 
@@ -224,6 +244,9 @@ class GeneralizedPlant:
             Cross-covariance of process and measurement noise.
         Cp, Dp : array_like, optional
             The pattern output, as in the constructor.
+        dt : float or True, optional
+            The time base, as in the constructor (the weights and covariances are then
+            those of the discrete problem, per sample).
 
         Raises
         ------
@@ -247,10 +270,13 @@ class GeneralizedPlant:
         C = as_matrix(C, "C", (None, n), hint="columns of C = n = rows of A")
         C1, D1 = performance_factor(Q, R, N, n=n, nu=B.shape[1])
         B1, D2 = noise_factor(G, QN, RN, NN, n=n, ny=C.shape[0])
-        return cls(A=A, B1=B1, B2=B, C1=C1, D1=D1, C2=C, D2=D2, Cp=Cp, Dp=Dp)
+        return cls(A=A, B1=B1, B2=B, C1=C1, D1=D1, C2=C, D2=D2, Cp=Cp, Dp=Dp, dt=dt)
 
     def to_statespace(self):
-        """Return the plant as a python-control ``StateSpace`` from ``[w; u]`` to ``[z; y]``."""
+        """Return the plant as a python-control ``StateSpace`` from ``[w; u]`` to ``[z; y]``.
+
+        Its ``dt`` is the plant's.
+        """
         import control
 
         B = np.hstack([self.B1, self.B2])
@@ -267,6 +293,7 @@ class GeneralizedPlant:
             outputs=[f"z[{i}]" for i in range(self.n_z)] + [f"y[{i}]" for i in range(self.n_y)],
             states=[f"x[{i}]" for i in range(self.n)],
             name="plant",
+            dt=self.dt,
         )
 
     # -- assumptions ---------------------------------------------------------------------
@@ -297,7 +324,11 @@ class GeneralizedPlant:
 
     @cached_property
     def _subspaces(self) -> UnstableSubspaces:
-        return UnstableSubspaces(self.A)
+        return self._unstable(self.A)
+
+    def _unstable(self, A) -> UnstableSubspaces:
+        """The not-stable subspaces of ``A`` in this plant's time base."""
+        return UnstableSubspaces(A, discrete=self.discrete)
 
     @cached_property
     def _base_checks(self) -> tuple[AssumptionCheck, ...]:
@@ -353,7 +384,7 @@ class GeneralizedPlant:
             Af = self.A - self.B1 @ D2.T @ G[:, : self.n]
             Bf = self.B1 - self.B1 @ D2.T @ G[:, self.n :]
             pair = "(A − B1D2ᵀR_y⁻¹C2, B1(I − D2ᵀR_y⁻¹D2))"
-            kal = _stabilizable("3(i)", pair, UnstableSubspaces(Af), Bf)
+            kal = _stabilizable("3(i)", pair, self._unstable(Af), Bf)
         if ortho_u or not _full_rank(D1, self.n_u):
             lqr = _detectable("3(i)", "(C1, A)", self.C1, A)
         else:
@@ -361,7 +392,7 @@ class GeneralizedPlant:
             Ac = self.A - self.B2 @ H
             Cc = self.C1 - D1 @ H
             pair = "((I − D1R_u⁻¹D1ᵀ)C1, A − B2R_u⁻¹D1ᵀC1)"
-            lqr = _detectable("3(i)", pair, Cc, UnstableSubspaces(Ac))
+            lqr = _detectable("3(i)", pair, Cc, self._unstable(Ac))
         return kal, lqr
 
 
@@ -384,7 +415,8 @@ class AssumptionCheck:
     detail : str
         Empty when it holds; otherwise the one-line error message.
     modes : tuple of Mode
-        The offending modes (uncontrollable/unobservable, closed right half-plane).
+        The offending modes (uncontrollable/unobservable and not stable: closed right
+        half-plane, or on/outside the unit circle for a discrete plant).
     """
 
     label: str
@@ -440,6 +472,13 @@ def _format_mode(m: Mode) -> str:
     return f"λ = {val} (eigenvector largest in state {k})"
 
 
+def _not_stable(sub: UnstableSubspaces) -> str:
+    """Why a mode counts as not stable, in the time base of ``sub``."""
+    if sub.discrete:
+        return "is not inside the unit circle (|λ| ≥ 1 − 1e-6·max(1, ‖A‖₁))"
+    return "is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))"
+
+
 def _stabilizable(label, pair, sub: UnstableSubspaces, B) -> AssumptionCheck:
     bad = sub.uncontrollable(B)
     detail = (
@@ -447,7 +486,7 @@ def _stabilizable(label, pair, sub: UnstableSubspaces, B) -> AssumptionCheck:
         if not bad
         else (
             f"Assumption {label} fails: {pair} is not stabilizable: uncontrollable mode "
-            f"{_format_mode(bad[0])} is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))"
+            f"{_format_mode(bad[0])} {_not_stable(sub)}"
             + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else "")
         )
     )
@@ -463,7 +502,7 @@ def _detectable(label, pair, C, sub: UnstableSubspaces) -> AssumptionCheck:
         if not bad
         else (
             f"Assumption {label} fails: {pair} is not detectable: unobservable mode "
-            f"{_format_mode(bad[0])} is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))"
+            f"{_format_mode(bad[0])} {_not_stable(sub)}"
             + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else "")
         )
     )

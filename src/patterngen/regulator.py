@@ -12,6 +12,11 @@ a stabilizing feedback instead:
 * (25): with ``V = Y F − Ṽ`` and ``A + F C2`` Hurwitz, ``Y (A + F C2) − Λ Y = Ṽ C2`` fixes Y
   uniquely from Ṽ ∈ R^{r×n_y}; every Ṽ gives a solution and every solution a Ṽ.
 
+The same two substitutions solve the discrete-time equations, which have the same form
+(:mod:`patterngen.design.discrete`): there ``A + B2 K`` and ``A + F C2`` are Schur stable
+(eigenvalues inside the unit circle) and Λ has none inside it, so the spectra are again
+disjoint; the auxiliary gains then come from a DARE instead of a CARE.
+
 The maps Ũ ↦ X and Ṽ ↦ Y are evaluated by :class:`~patterngen.linalg.PatternSylvester`:
 O(r n³) work, O(n²) memory. A dense Kronecker formulation is kept only as the fallback
 when ``(A, B2)`` is not stabilizable and as an independent check in the tests.
@@ -25,7 +30,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._arrays import as_matrix, frozen, relative_residual
+from ._timebase import require_same_timebase
 from .errors import DimensionError, RegulatorInfeasibleError, RiccatiError
+from .linalg.dare import dare
 from .linalg.riccati import care
 from .linalg.sylvester import PatternSylvester
 from .pattern import TargetPattern
@@ -128,7 +135,8 @@ def solve_regulator(
     pattern : TargetPattern
         Without Π, only ``X Λ = A X + B2 U`` is imposed.
     K : (n_u, n) array_like, optional
-        A gain with ``A + B2 K`` Hurwitz (e.g. the LQR gain 𝒦). Computed when omitted.
+        A gain with ``A + B2 K`` Hurwitz (e.g. the LQR gain 𝒦) — Schur stable for a
+        discrete plant. Computed when omitted.
     method : {"auto", "feedback", "kron"}
         ``"feedback"`` is the O(r n³) parametrization of the module docstring; ``"kron"``
         the dense (n + n_u)r-column formulation; ``"auto"`` uses the first and falls back
@@ -154,6 +162,7 @@ def solve_regulator(
     >>> sol.X.round(12).tolist(), sol.U.round(12).tolist(), sol.dimension
     ([[1.0], [0.0]], [[0.0]], 0)
     """
+    require_same_timebase(plant, pattern)
     A, B2 = plant.A, plant.B2
     n, nu, r = plant.n, plant.n_u, pattern.r
     if pattern.Pi is not None:
@@ -170,7 +179,7 @@ def solve_regulator(
         raise ValueError(f"unknown method {method!r}; choose 'auto', 'feedback' or 'kron'")
     if method != "kron" and K is None:
         try:
-            K = care(A, B2, np.eye(n), name="auxiliary LQR for (9)").K
+            K = _riccati(plant)(A, B2, np.eye(n), name="auxiliary LQR for (9)").K
         except RiccatiError:
             if method == "feedback":
                 raise
@@ -198,6 +207,11 @@ def solve_regulator(
         )
     check = plant.assumptions(X).checks[0]
     return RegulatorSolutionSet(X, U, Xb, Ub, res, check, used)
+
+
+def _riccati(plant):
+    """The Riccati solver of the plant's time base (CARE, or DARE in discrete time)."""
+    return dare if plant.discrete else care
 
 
 def _feedback_system(plant, pattern, K):
@@ -333,8 +347,9 @@ def solve_dual_regulator(
     Parameters
     ----------
     F : (n, n_y) array_like, optional
-        An output injection with ``A + F C2`` Hurwitz; the Kalman-type gain of
-        ``care(Aᵀ, C2ᵀ, I)`` when omitted (needs ``(C2, A)`` detectable).
+        An output injection with ``A + F C2`` Hurwitz (Schur stable for a discrete plant);
+        the Kalman-type gain of ``care(Aᵀ, C2ᵀ, I)`` (``dare`` in discrete time) when
+        omitted (needs ``(C2, A)`` detectable).
 
     Examples
     --------
@@ -344,9 +359,11 @@ def solve_dual_regulator(
     >>> sol.dimension, sol.residual < 1e-12
     (1, True)
     """
+    require_same_timebase(plant, pattern)
     A, C2, Lam = plant.A, plant.C2, pattern.Lam
     if F is None:
-        F = care(A.T, C2.T, np.eye(plant.n), name="auxiliary Kalman filter for (25)").K.T
+        F = _riccati(plant)(A.T, C2.T, np.eye(plant.n), name="auxiliary Kalman filter for (25)")
+        F = F.K.T
     F = as_matrix(F, "F", (plant.n, plant.n_y))
     Yb = dual_regulator_basis(A, C2, Lam, F)
     m = Yb.shape[0]

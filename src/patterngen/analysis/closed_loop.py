@@ -1,4 +1,8 @@
-"""The interconnection of the plant (1) with an LTI controller ``u = K̊ y``."""
+"""The interconnection of the plant (1) with an LTI controller ``u = K̊ y``.
+
+The algebra is the same in discrete time (``x⁺`` for ``ẋ``); a controller must have the
+plant's time base.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._arrays import as_matrix
-from ..errors import DimensionError
+from .._timebase import describe, same_timebase, validate_dt
+from ..errors import DimensionError, TimebaseError
 from ..plant import GeneralizedPlant
 
 __all__ = ["ClosedLoop", "closed_loop", "controller_arrays"]
@@ -16,8 +21,9 @@ __all__ = ["ClosedLoop", "closed_loop", "controller_arrays"]
 def controller_arrays(controller, plant: GeneralizedPlant) -> tuple[np.ndarray, ...]:
     """Return ``(A_K, B_K, C_K, D_K)`` of a controller from y to u, validated against ``plant``.
 
-    ``controller`` may be a python-control ``StateSpace`` (continuous time), a mapping with
-    keys ``"A", "B", "C", "D"``, or a 4-tuple. A static gain has ``A_K`` of shape (0, 0).
+    ``controller`` may be a python-control ``StateSpace`` (with the plant's ``dt``), a
+    mapping with keys ``"A", "B", "C", "D"``, or a 4-tuple (both taken in the plant's time
+    base). A static gain has ``A_K`` of shape (0, 0).
 
     Examples
     --------
@@ -27,10 +33,15 @@ def controller_arrays(controller, plant: GeneralizedPlant) -> tuple[np.ndarray, 
     [(1, 1), (1, 1), (1, 1), (1, 1)]
     """
     if hasattr(controller, "A") and hasattr(controller, "dt"):
-        if controller.dt not in (0, None):
-            raise DimensionError(
+        if not plant.discrete and controller.dt not in (0, None):
+            raise TimebaseError(
                 f"the controller is discrete-time (dt = {controller.dt}); "
                 "plant (1) is continuous-time"
+            )
+        if plant.discrete and not same_timebase(plant.dt, validate_dt(controller.dt)):
+            raise TimebaseError(
+                f"the controller is {describe(validate_dt(controller.dt))} but the plant is "
+                f"{describe(plant.dt)}; discretize the controller at the plant's period"
             )
         mats = (controller.A, controller.B, controller.C, controller.D)
     elif isinstance(controller, dict):
@@ -72,7 +83,8 @@ def controller_arrays(controller, plant: GeneralizedPlant) -> tuple[np.ndarray, 
 
 @dataclass(frozen=True)
 class ClosedLoop:
-    """The closed loop ``ẋ_cl = A x_cl + B w``, ``z = C x_cl + D w``, ``p = H x_cl``.
+    """The closed loop ``ẋ_cl = A x_cl + B w`` (``x_cl⁺`` in discrete time), ``z = C x_cl + D w``,
+    ``p = H x_cl``.
 
     The state is ``x_cl = col(x, x_K)`` (plant first, Definition 1). ``H`` is None when
     the plant has no ``Cp``; ``u = Cu x_cl + Du w`` and ``y = Cy x_cl + Dy w``.

@@ -10,6 +10,11 @@ decoupling, as in the proof of Lemma 2 via Lemma 8 of [27]), which yields
 * the stable part 𝔉_s = (S22, b2, c1 Z + c2, D) and its H2 norm from a Lyapunov equation;
 * the eigenstructure ``X_cl = Q1 M`` with ``S11 M = M Λ`` and ``Π = H X_cl`` (3);
 * the steady-state map (7): ``ρ_o = W w_o + Y_cl x_cl(0)``, ``z_a = Z e^{Λt} ρ_o``.
+
+A discrete plant and controller (``dt > 0``) are analysed the same way with the unit
+circle in place of the imaginary axis (largest moduli, ``|λ| < 1``, a discrete Lyapunov
+equation and a finite direct term): :mod:`patterngen.analysis.discrete` holds those rules
+and the convention (F_u strictly proper) under which the discrete cost is defined.
 """
 
 from __future__ import annotations
@@ -22,9 +27,11 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
+from .._timebase import require_same_timebase
 from ..pattern import TargetPattern
 from ..plant import GeneralizedPlant
 from .closed_loop import ClosedLoop, closed_loop
+from .discrete import split_for
 
 __all__ = ["AdmissibilityReport", "TransientCost", "check_admissible", "transient_cost"]
 
@@ -78,13 +85,15 @@ class TransientCost:
     Attributes
     ----------
     cost : float or None
-        The cost; ``math.inf`` when 𝔉_s has a direct term ``D1 D_K D2 ≠ 0``; ``None`` when
+        The cost; ``math.inf`` when 𝔉_s has a direct term ``D1 D_K D2 ≠ 0`` (continuous
+        time; in discrete time the direct term is part of the finite cost); ``None`` when
         the controller is not admissible (the cost is then undefined).
     reason : str
         Why ``cost`` is ``None`` or infinite; empty otherwise.
     admissibility : AdmissibilityReport
     W : (r, n_w) ndarray or None
-        ``ρ_o = W w_o`` for an impulse from zero initial state (7).
+        ``ρ_o = W w_o`` for an impulse from zero initial state (7). In discrete time
+        ``ρ_1 = W w_o`` (the pattern coordinate one sample after the impulse).
     Z : (n_z, r) ndarray or None
         ``z_a(t) = Z e^{Λt} ρ_o`` (7).
     stable_part : tuple of ndarray or None
@@ -149,7 +158,10 @@ def transient_cost(
     -------
     TransientCost
         ``cost`` is None when the controller is not admissible and ``math.inf`` when the
-        stable part has a direct feed-through; ``reason`` says which.
+        stable part has a direct feed-through (continuous time only); ``reason`` says
+        which. For a discrete plant and controller, ``cost`` is
+        ``Σ_{k≥0} ‖f_s(k)‖²_F`` with F_u strictly proper
+        (:mod:`patterngen.analysis.discrete`).
 
     Examples
     --------
@@ -173,26 +185,18 @@ def transient_cost(
     Za = c[:, :r] @ M
     As, Bs, Cs, Ds = S22, b[r:], c[:, :r] @ Z_sep + c[:, r:], cl.D
     scale = max(1.0, float(np.linalg.norm(cl.C)) * float(np.linalg.norm(cl.B)))
-    if np.linalg.norm(Ds) > 1e-12 * scale:
-        return TransientCost(
-            math.inf,
-            "infinite: the transient has a direct term D1·D_K·D2 ≠ 0 (an impulse in z)",
-            report,
-            W,
-            Za,
-            (As, Bs, Cs, Ds),
-        )
-    Wc = sla.solve_continuous_lyapunov(As, -Bs @ Bs.T)
-    cost = float(np.trace(Cs @ Wc @ Cs.T))
-    return TransientCost(cost, "", report, W, Za, (As, Bs, Cs, Ds))
+    cost, why = split_for(plant.dt).h2(As, Bs, Cs, Ds, scale)
+    return TransientCost(cost, why, report, W, Za, (As, Bs, Cs, Ds))
 
 
 def _analyze(plant, pattern, cl: ClosedLoop, X):
     """Split the spectrum by count and gap, then test (3). Returns (report, parts)."""
+    require_same_timebase(plant, pattern)
+    split = split_for(plant.dt)
     A = cl.A
     N, r = A.shape[0], pattern.r
     eigs = np.linalg.eigvals(A)
-    order = np.argsort(-eigs.real, kind="stable")
+    order = np.argsort(-split.slowness(eigs), kind="stable")
     scale = max(1.0, float(np.linalg.norm(A, 1)))
     if N < r:
         return _fail(
@@ -200,11 +204,11 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
         ), None
     pat, tra = eigs[order[:r]], eigs[order[r:]]
     stab_tol = 1e-9 * scale
-    if tra.size and tra[0].real >= -stab_tol:
+    if tra.size and split.unstable(split.slowness(tra[:1])[0], stab_tol):
         return _fail(
             "spectrum",
             f"besides the r = {r} pattern modes the closed loop has the mode "
-            f"{_fmt(tra[0])}, which is not stable by more than the resolution "
+            f"{_fmt(tra[0])}, which is not {split.region} by more than the resolution "
             f"1e-9·‖A_cl‖₁ = {stab_tol:.2g} of the computed spectrum",
             pat,
             tra,
@@ -212,8 +216,9 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
     mismatch = _match(pat, pattern.eigenvalues(), scale, pattern.Lam)
     if mismatch:
         return _fail("pattern modes", mismatch, pat, tra), None
-    cut = (pat[-1].real + tra[0].real) / 2 if tra.size else -np.inf
-    T, Q, sdim = sla.schur(A, output="real", sort=lambda z: z.real > cut)
+    slow_pat, slow_tra = split.slowness(pat[-1:])[0], split.slowness(tra[:1])
+    cut = (slow_pat + slow_tra[0]) / 2 if tra.size else -np.inf
+    T, Q, sdim = sla.schur(A, output="real", sort=split.selector(cut))
     if sdim != r:
         return _fail(
             "spectrum",

@@ -1,20 +1,33 @@
 """Design routes (Theorem 2, Theorem 1, Corollary 1) and the baselines of Sections IV-B, V-C.
 
-Routes register in ``_ROUTES``; :func:`baseline` builds the non-optimal comparisons.
+Routes register in ``_ROUTES``; :func:`baseline` builds the non-optimal comparisons. A
+discrete plant (``plant.dt > 0``) takes the discrete Theorem 2
+(:mod:`patterngen.design.discrete`) under ``"auto"`` and ``"riccati"``; the other routes
+are continuous-time only.
 """
 
 from __future__ import annotations
 
+from .._timebase import require_continuous
 from ..errors import RankDeficiencyError
 from ..normalize import is_regular, require_regular
 from .baselines import baseline
 from .common import check_types
+from .discrete import design_discrete
 from .lmi import design_lmi
 from .result import DesignResult
 from .riccati import design_riccati, varrho
 from .state_feedback import design_state_feedback
 
-__all__ = ["METHODS", "DesignResult", "baseline", "choose_method", "design", "varrho"]
+__all__ = [
+    "METHODS",
+    "DesignResult",
+    "baseline",
+    "choose_method",
+    "design",
+    "design_discrete",
+    "varrho",
+]
 
 #: method name → route ``f(plant, pattern, X, U, *, verify, **options) -> DesignResult``.
 _ROUTES = {
@@ -25,6 +38,8 @@ _ROUTES = {
 METHODS = ("auto", *_ROUTES)
 #: Largest n for which ``method="auto"`` sends a singular plant to the LMI route.
 AUTO_LMI_MAX_N = 12
+#: What each route implements, for messages.
+_THEOREM = {"riccati": "Theorem 2", "lmi": "Theorem 1's LMI", "state-feedback": "Corollary 1"}
 #: The options each route takes.
 _OPTIONS = {
     "riccati": {"riccati_backend"},
@@ -37,12 +52,14 @@ def choose_method(plant) -> str:
     """The route ``method="auto"`` takes for ``plant``.
 
     ``"riccati"`` (Theorem 2, two Riccati solves) for every regular plant — D1 of full
-    column rank and D2 of full row rank —, whatever its weights and cross terms. A singular
+    column rank and D2 of full row rank —, whatever its weights and cross terms; for a
+    discrete plant, the discrete Theorem 2 (a singular discrete plant raises the
+    RankDeficiencyError of that route: there is no discrete LMI route). A singular
     plant goes to ``"lmi"`` (Theorem 1) when cvxpy and clarabel are installed and
     ``n ≤ AUTO_LMI_MAX_N``; otherwise the RankDeficiencyError of the Riccati route is
     raised, naming the singular matrix, with the reason the LMI route was not taken.
     """
-    if is_regular(plant):
+    if is_regular(plant) or plant.discrete:
         return "riccati"
     try:
         import clarabel  # noqa: F401
@@ -78,7 +95,11 @@ def design(
         pattern's Π and the plant's (Cp, Dp), and the minimum-‖U‖_F solution is used.
     method : {"auto", "riccati", "lmi", "state-feedback"}
         ``"auto"`` (default): :func:`choose_method` — Theorem 2 for every regular plant,
-        Theorem 1 for a small singular one; ``result.method`` says which ran.
+        Theorem 1 for a small singular one; ``result.method`` says which ran. For a
+        discrete plant (``plant.dt > 0``), ``"auto"`` and ``"riccati"`` run the discrete
+        Theorem 2 (:func:`~patterngen.design.discrete.design_discrete`: two DAREs and a
+        controller (48d) with a direct term, returned as a discrete ``StateSpace``);
+        ``"lmi"`` and ``"state-feedback"`` raise TimebaseError (continuous time only).
         ``"riccati"``: Theorem 2 for a regular plant (D1 of full column rank, D2 of full
         row rank; Assumption 3(iii)–(iv) is not needed, see
         :mod:`patterngen.design.riccati`), strict: a singular plant raises
@@ -125,6 +146,14 @@ def design(
     """
     if method not in METHODS:
         raise ValueError(f"unknown design method {method!r}; choose one of {METHODS}")
+    if getattr(plant, "discrete", False):
+        check_types(plant, pattern)
+        if method not in ("auto", "riccati"):
+            require_continuous(plant, f"{method!r} route ({_THEOREM[method]})")
+        stray = sorted(set(options) - {"riccati_backend"})
+        if stray:
+            raise ValueError(f"option(s) {stray} do not apply to the discrete Theorem 2 route")
+        return design_discrete(plant, pattern, X, U, verify=verify, **options)
     if method == "auto":
         check_types(plant, pattern)
         method = choose_method(plant)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._arrays import frozen
+from .._timebase import require_continuous
 from ..analysis.transient import transient_cost
 from ..errors import VerificationError
 from ..linalg.sylvester import PatternSylvester
@@ -95,6 +96,7 @@ def baseline(
     (True, 'regulator')
     """
     check_types(plant, pattern)
+    require_continuous(plant, "baseline route")
     if kind not in KINDS:
         raise ValueError(f"unknown baseline kind {kind!r}; choose one of {tuple(KINDS)}")
     if verify not in ("structure", "full"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .._arrays import as_matrix
+from .._timebase import require_same_timebase
 from ..errors import DimensionError, RegulatorEquationError
 from ..pattern import TargetPattern
 from ..plant import GeneralizedPlant
@@ -12,7 +13,7 @@ __all__ = ["check_types", "resolve_xu"]
 
 
 def check_types(plant, pattern) -> None:
-    """Refuse anything but a GeneralizedPlant and a TargetPattern, with a hint."""
+    """Refuse anything but a GeneralizedPlant and a TargetPattern of the same time base."""
     if not isinstance(plant, GeneralizedPlant):
         raise DimensionError(
             f"plant should be a patterngen.GeneralizedPlant, got "
@@ -22,6 +23,7 @@ def check_types(plant, pattern) -> None:
         raise DimensionError(
             f"pattern should be a patterngen.TargetPattern, got {type(pattern).__name__}"
         )
+    require_same_timebase(plant, pattern)
 
 
 def resolve_xu(plant: GeneralizedPlant, pattern: TargetPattern, X, U, *, K=None):

@@ -74,6 +74,7 @@ import warnings
 import numpy as np
 
 from .._arrays import frozen
+from .._timebase import require_continuous
 from ..analysis.transient import transient_cost
 from ..errors import (
     MissingDependencyError,
@@ -153,6 +154,7 @@ def design_lmi(
     ['q[0]', 'q[1]', 'xi[0]']
     """
     check_types(plant, pattern)
+    require_continuous(plant, "LMI route (Theorem 1)")
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
     cp = _import_cvxpy()

@@ -51,6 +51,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._arrays import frozen
+from .._timebase import require_continuous
 from ..analysis.transient import transient_cost
 from ..errors import DetectabilityError, VerificationError
 from ..linalg.riccati import care
@@ -92,6 +93,7 @@ def state_feedback_plant(plant: GeneralizedPlant) -> GeneralizedPlant:
         D2=np.zeros((n, plant.n_w)),
         Cp=plant.Cp,
         Dp=plant.Dp,
+        dt=plant.dt,
     )
 
 
@@ -108,6 +110,7 @@ def full_information_plant(plant: GeneralizedPlant) -> GeneralizedPlant:
         D2=np.vstack([np.zeros((n, nw)), np.eye(nw)]),
         Cp=plant.Cp,
         Dp=plant.Dp,
+        dt=plant.dt,
     )
 
 
@@ -140,6 +143,7 @@ def design_state_feedback(
     (0.707106781, 1.414213562)
     """
     check_types(plant, pattern)
+    require_continuous(plant, "state-feedback route (Corollary 1)")
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
     X, U, reg = resolve_xu(plant, pattern, X, U)

@@ -101,11 +101,13 @@ def unobservable_modes(C: np.ndarray, A: np.ndarray, *, tol: float | None = None
 
 
 class UnstableSubspaces:
-    """The closed-right-half-plane invariant subspaces of A, from one real Schur form.
+    """The invariant subspaces of A for its not-stable eigenvalues, from one real Schur form.
 
     ``A Q_r = Q_r S_r`` (right) and ``L A = S_l L`` (left, ``L = Q_lᵀ``) for the k
-    eigenvalues with ``Re λ ≥ −margin``, ``margin = 1e-6 · max(1, ‖A‖₁)`` (slower modes
-    are numerically marginal, and a split Jordan block stays on one side). The Hautus
+    eigenvalues that are not stable by a margin ``margin = 1e-6 · max(1, ‖A‖₁)`` (slower
+    modes are numerically marginal, and a split Jordan block stays on one side): in
+    continuous time ``Re λ ≥ −margin`` (the closed right half-plane), in discrete time
+    (``discrete=True``) ``|λ| ≥ 1 − margin`` (not inside the unit circle). The Hautus
     test then only runs on the k × k blocks: (A, B) is stabilizable iff (S_l, L B) is
     controllable, and (C, A) is detectable iff (C Q_r, S_r) is observable. Cost: one Schur
     decomposition of A and two reorderings, shared by every pair with the same A.
@@ -115,14 +117,21 @@ class UnstableSubspaces:
     >>> sub = UnstableSubspaces(np.array([[1.0, 0.0], [0.0, -2.0]]))
     >>> [m.value for m in sub.uncontrollable(np.array([[0.0], [1.0]]))]
     [(1+0j)]
+    >>> sub = UnstableSubspaces(np.array([[0.5, 0.0], [0.0, -2.0]]), discrete=True)
+    >>> [m.value for m in sub.uncontrollable(np.array([[1.0], [0.0]]))]
+    [(-2+0j)]
     """
 
-    def __init__(self, A: np.ndarray) -> None:
+    def __init__(self, A: np.ndarray, *, discrete: bool = False) -> None:
         A = np.asarray(A, dtype=float)
+        self.discrete = discrete
         self.margin = 1e-6 * max(1.0, float(np.linalg.norm(A, 1)))
         T, Q = sla.schur(A, output="real")
         eigs = _quasi_triangular_eigenvalues(T)
-        unstable = eigs.real >= -self.margin
+        if discrete:
+            unstable = np.abs(eigs) >= 1.0 - self.margin
+        else:
+            unstable = eigs.real >= -self.margin
         self.k = int(np.sum(unstable))
         n = A.shape[0]
         if self.k == 0:

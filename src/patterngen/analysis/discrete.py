@@ -1,0 +1,108 @@
+"""What the time base changes in the admissibility test (3) and the transient cost (5).
+
+:mod:`patterngen.analysis.transient` separates the r pattern modes of a closed loop from
+the rest by count and gap and measures the rest; only four things depend on the time base,
+and they live here:
+
+===================  ====================================  ==================================
+                     continuous (``dt = 0``)               discrete (``dt > 0``)
+===================  ====================================  ==================================
+"slowness" of λ      ``Re λ``                              ``|λ|``
+transient stable     ``Re λ < −tol``                       ``|λ| < 1 − tol``
+Schur selection      ``Re λ > cut``                        ``|λ| > cut``
+‖𝔉_s‖²₂              ``tr(C W Cᵀ)``, ``AW + WAᵀ + BBᵀ = 0``  ``tr(C W Cᵀ) + ‖D‖²_F``,
+                     (∞ when D ≠ 0)                        ``W = AWAᵀ + BBᵀ``
+===================  ====================================  ==================================
+
+**The discrete convention.** With ``F = F_s + F_u``, F_u carrying the r pattern modes, the
+split is made with F_u **strictly proper**, ``F_u(z) = Z (zI − Λ)⁻¹ W``, so that F_s
+carries the whole direct term ``D = D1 D_K D2``. This is what the decoupling of Lemma 2
+gives, ``ρ = ξ + Ŷ r``, ``ρ⁺ = Λρ + W w``, ``z = Zρ + z_s`` (its algebra does not depend on
+the time base), and it is the only convention under which (X, U) = (0, 0) is the standard
+discrete H2 problem: then Z = C1 X + D1 U = 0, so F_u = 0 and the cost is the full
+``Σ_{k≥0} ‖f(k)‖²_F`` of the closed loop, direct term included. A proper F_u (e.g. the
+impulse response ``Z Λ^k ρ_o`` from k = 0) would move ``Z Λ⁻¹ W`` out of the cost.
+In the time domain: after an impulse ``w(0) = w_o`` from rest, ``ρ_0 = 0``, ``ρ_k =
+Λ^{k−1} W w_o`` (k ≥ 1) and the transient is ``z_s(k) = z(k) − Z ρ_k``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg as sla
+
+__all__ = ["ContinuousSplit", "DiscreteSplit", "split_for"]
+
+
+class ContinuousSplit:
+    """The continuous-time rules (the paper's (3)–(5)); see the module docstring."""
+
+    discrete = False
+    region = "stable"
+
+    @staticmethod
+    def slowness(eigs: np.ndarray) -> np.ndarray:
+        """``Re λ``: the pattern modes are the r largest."""
+        return eigs.real
+
+    @staticmethod
+    def unstable(value: float, tol: float) -> bool:
+        """Whether a slowness value is not stable by more than ``tol``."""
+        return value >= -tol
+
+    @staticmethod
+    def selector(cut: float):
+        """The ``scipy.linalg.schur`` callable selecting the modes beyond ``cut``."""
+        return lambda z: z.real > cut
+
+    @staticmethod
+    def h2(As, Bs, Cs, Ds, scale: float) -> tuple[float, str]:
+        """``(‖𝔉_s‖²₂, reason)``: infinite, with the reason, when ``‖D‖ > 1e-12 · scale``."""
+        if np.linalg.norm(Ds) > 1e-12 * scale:
+            return math.inf, (
+                "infinite: the transient has a direct term D1·D_K·D2 ≠ 0 (an impulse in z)"
+            )
+        Wc = sla.solve_continuous_lyapunov(As, -Bs @ Bs.T)
+        return float(np.trace(Cs @ Wc @ Cs.T)), ""
+
+
+class DiscreteSplit:
+    """The discrete-time rules: the unit circle in place of the imaginary axis."""
+
+    discrete = True
+    region = "inside the unit circle"
+
+    @staticmethod
+    def slowness(eigs: np.ndarray) -> np.ndarray:
+        """``|λ|``: the pattern modes are the r largest."""
+        return np.abs(eigs)
+
+    @staticmethod
+    def unstable(value: float, tol: float) -> bool:
+        """Whether a modulus is not inside the unit circle by more than ``tol``."""
+        return value >= 1.0 - tol
+
+    @staticmethod
+    def selector(cut: float):
+        """The ``scipy.linalg.schur`` callable selecting the modes with ``|λ| > cut``."""
+        cut2 = cut * cut if cut > 0 else -1.0  # no transient modes (cut = −∞): select all
+        return lambda re, im: re * re + im * im > cut2  # LAPACK's SELECT(WR, WI)
+
+    @staticmethod
+    def h2(As, Bs, Cs, Ds, scale: float) -> tuple[float, str]:
+        """``(Σ_{k≥0} ‖f_s(k)‖²_F, "")`` = ``‖D‖²_F + tr(C W Cᵀ)``, ``W = A W Aᵀ + B Bᵀ``.
+
+        Always finite (``scale`` is not used: a direct term is an ordinary sample).
+        """
+        Wc = sla.solve_discrete_lyapunov(As, Bs @ Bs.T) if As.size else np.zeros((0, 0))
+        cost = float(np.trace(Cs @ Wc @ Cs.T)) if As.size else 0.0
+        return cost + float(np.sum(Ds * Ds)), ""
+
+
+def split_for(dt):
+    """:class:`ContinuousSplit` for ``dt = 0``, :class:`DiscreteSplit` otherwise."""
+    from .._timebase import is_discrete
+
+    return DiscreteSplit if is_discrete(dt) else ContinuousSplit
