@@ -1,6 +1,7 @@
 """The ``patterngen`` command line: the only module that reads files or prints.
 
     patterngen design SPEC [--method riccati|lmi|state-feedback] [--verify structure|full] [--json]
+                                (a SPEC with "dt": T > 0 is designed in discrete time)
     patterngen design SPEC --baseline regulator|separation [--json]
     patterngen cost SPEC --controller CTRL.json [--json]
     patterngen check SPEC
@@ -73,6 +74,7 @@ def result_to_json(res: DesignResult) -> dict:
     C = res.controller
     out = {
         "method": res.method,
+        "dt": res.plant.dt,
         "cost": res.cost,
         "X": _matrix(res.X),
         "U": _matrix(res.U),
@@ -269,7 +271,8 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("design", help="design the optimal controller for a SPEC file")
     d.add_argument(
         "spec",
-        help="JSON or TOML file with A, B1, B2, C1, D1, C2, D2, Lam and either X, U or Cp, Dp, Pi",
+        help="JSON or TOML file with A, B1, B2, C1, D1, C2, D2, Lam and either X, U or Cp, Dp, "
+        "Pi; with dt > 0 the problem is discrete-time (the discrete Theorem 2)",
     )
     d.add_argument(
         "--method",

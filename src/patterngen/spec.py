@@ -8,7 +8,9 @@ A spec gives the plant in one of two forms, never both:
   (``G``, ``NN`` optional) for the noises.
 
 and the pattern as ``Lam`` (with ``Pi`` optional), plus either ``X, U`` or ``Cp, Pi``
-(``Dp`` optional). Reading files is the command line's job; this module turns the mapping
+(``Dp`` optional). The optional key ``dt`` (python-control's meaning: a sampling period
+> 0, or ``true``) makes the plant and the pattern discrete-time; it is 0 (continuous)
+when absent. Reading files is the command line's job; this module turns the mapping
 it read into validated objects, and every problem into one-line errors.
 """
 
@@ -31,7 +33,7 @@ GENERALIZED_KEYS = ("A", "B1", "B2", "C1", "D1", "C2", "D2")
 LQG_REQUIRED = ("A", "B", "C", "Q", "R", "QN", "RN")
 LQG_KEYS = (*LQG_REQUIRED, "N", "G", "NN")
 #: Keys shared by both forms.
-COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U")
+COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U", "dt")
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,7 +98,7 @@ def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
         raise DimensionError(f"{source}: missing matrix/matrices {missing}")
     if "X" not in data and "U" not in data and not ("Pi" in data and "Cp" in data):
         raise DimensionError(f"{source}: give either X and U, or Cp and Pi (Dp optional)")
-    extra = {"Cp": data.get("Cp"), "Dp": data.get("Dp")}
+    extra = {"Cp": data.get("Cp"), "Dp": data.get("Dp"), "dt": data.get("dt", 0.0)}
     if lqg:
         plant = GeneralizedPlant.from_lqg(
             data["A"],
@@ -113,5 +115,5 @@ def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
         )
     else:
         plant = GeneralizedPlant(**{k: data[k] for k in GENERALIZED_KEYS}, **extra)
-    pattern = TargetPattern(data["Lam"], data.get("Pi"))
+    pattern = TargetPattern(data["Lam"], data.get("Pi"), dt=data.get("dt", 0.0))
     return Spec(plant, pattern, data.get("X"), data.get("U"), form, source)

@@ -32,13 +32,14 @@ def controller_arrays(controller, plant: GeneralizedPlant) -> tuple[np.ndarray, 
     >>> [M.shape for M in controller_arrays(([[-1.0]], [[1.0]], [[-2.0]], [[0.0]]), plant)]
     [(1, 1), (1, 1), (1, 1), (1, 1)]
     """
+    discrete = getattr(plant, "discrete", False)  # duck-typed sizes objects are continuous
     if hasattr(controller, "A") and hasattr(controller, "dt"):
-        if not plant.discrete and controller.dt not in (0, None):
+        if not discrete and controller.dt not in (0, None):
             raise TimebaseError(
                 f"the controller is discrete-time (dt = {controller.dt}); "
                 "plant (1) is continuous-time"
             )
-        if plant.discrete and not same_timebase(plant.dt, validate_dt(controller.dt)):
+        if discrete and not same_timebase(plant.dt, validate_dt(controller.dt)):
             raise TimebaseError(
                 f"the controller is {describe(validate_dt(controller.dt))} but the plant is "
                 f"{describe(plant.dt)}; discretize the controller at the plant's period"

@@ -35,7 +35,15 @@ import scipy.linalg as sla
 from ..regulator import dual_regulator_basis
 from .vtilde import _psd_factor, _psd_factor_large
 
-__all__ = ["DiscreteLeastSquares", "DiscreteSolution"]
+__all__ = ["LSTSQ_RCOND", "DiscreteLeastSquares", "DiscreteSolution"]
+
+#: Singular values of J below this fraction of the largest are rounding: a direction of
+#: (Ṽ, D) that does not reach the cost (e.g. the row of Ṽ for a coordinate of ρ that is
+#: invisible in both X and U − 𝒦X, as in Table I (v), where X has a zero column), whose
+#: computed column is ~1e-16·‖J‖ of noise. The minimum-norm solution leaves it at zero;
+#: with LAPACK's default cutoff (eps) it picked up a component ~1e12 and broke the
+#: self-checks on the sampled cart–pendulum.
+LSTSQ_RCOND = 1e-12
 
 
 @dataclass(frozen=True)
@@ -120,7 +128,7 @@ class DiscreteLeastSquares:
     def solve(self, X, U) -> DiscreteSolution:
         """The minimizing (Ṽ, D) (minimum-norm where the minimizer is not unique)."""
         J, b, const = self.system(X, U)
-        theta, *_ = sla.lstsq(J, b, lapack_driver="gelsd")
+        theta, *_ = sla.lstsq(J, b, cond=LSTSQ_RCOND, lapack_driver="gelsd")
         res = J @ theta - b
         grad = J.T @ res
         nJ = np.linalg.norm(J)

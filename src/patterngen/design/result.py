@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..pattern import TargetPattern, exp_trajectory
+from ..pattern import TargetPattern, exp_trajectory, power_trajectory, sample_indices
 from ..plant import GeneralizedPlant
 
 __all__ = ["DesignResult"]
@@ -40,7 +40,9 @@ class DesignResult:
         ``"state-feedback"`` zero (its generator is driven by x and u, not by an
         output-injection term).
     W : (r, n_w) ndarray
-        ``ρ_o = W w_o`` (31); ``W = Y B1 + V D2`` for (48).
+        ``ρ_o = W w_o`` (31); ``W = Y B1 + V D2`` for (48). In discrete time (the plant's
+        ``dt > 0``) ``W w_o = ρ_1`` is the pattern coordinate one sample after the impulse,
+        and ``ρ_o = Λ⁻¹ W w_o`` (see :meth:`rho_o`).
     Z : (n_z, r) ndarray
         ``Z = C1 X + D1 U`` (12).
     P, Q, K, F : ndarray or None
@@ -50,7 +52,8 @@ class DesignResult:
     controller : control.StateSpace
         The controller from y to u (from x to u for ``"state-feedback"``), with named
         states: ``xhat[i], xi[j]`` for (48), ``q[i], xi[j]`` for (10), ``eta[j]`` for
-        Corollary 1.
+        Corollary 1. For a discrete plant, the discrete (48d) with the plant's ``dt``,
+        whose ``D`` is the direct term.
     closed_loop_poles : ndarray
         The closed-loop eigenvalues.
     Y_cl : (r, n + n_K) ndarray
@@ -91,7 +94,9 @@ class DesignResult:
         """The steady-state coordinate ρ_o of (11) after an impulse ``w_o δ(t)``.
 
         ``ρ_o = W w_o + Y_cl col(x(0), x_K(0))``; for (48), ``x_K = col(x̂, ξ)`` and this is
-        Theorem 2's ``ρ_o = (Y B1 + V D2) w_o + Y (x(0) − x̂(0)) + ξ(0)``.
+        Theorem 2's ``ρ_o = (Y B1 + V D2) w_o + Y (x(0) − x̂(0)) + ξ(0)``. In discrete time,
+        with an impulse ``w(0) = w_o``, ``ρ_o = Λ⁻¹ W w_o + Y_cl col(x(0), x_K(0))``, so that
+        the steady state is ``ξ_o(k) = Λ^k ρ_o`` (Λ is invertible by Assumption 1).
 
         Examples
         --------
@@ -109,16 +114,24 @@ class DesignResult:
             if controller_state0 is None
             else np.asarray(controller_state0, float).reshape(nk)
         )
-        return self.W @ w + self.Y_cl @ np.concatenate([x, xk])
+        impulse = self.W @ w
+        if self.plant.discrete:  # ρ_1 = W w_o = Λ ρ_o
+            impulse = np.linalg.solve(self.pattern.Lam, impulse)
+        return impulse + self.Y_cl @ np.concatenate([x, xk])
 
     def steady_state(self, t, rho_o) -> dict[str, np.ndarray]:
         """The target trajectory (11): x → X ξ_o, u → U ξ_o, z → Z ξ_o with ξ_o = e^{Λt}ρ_o.
 
         Returns a dict with arrays of shape ``(len(t), ·)`` under ``"xi", "x", "u", "z"``
-        and, when Π is given, ``"p"``.
+        and, when Π is given, ``"p"``. In discrete time ``ξ_o = Λ^k ρ_o`` at the samples
+        ``t = k dt``.
         """
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        xi = exp_trajectory(self.pattern.Lam, t, rho_o)  # ξ_o = e^{Λt} ρ_o (11)
+        if self.plant.discrete:
+            k = sample_indices(t, self.plant.dt)
+            xi = power_trajectory(self.pattern.Lam, k, rho_o)  # ξ_o(k) = Λ^k ρ_o
+        else:
+            xi = exp_trajectory(self.pattern.Lam, t, rho_o)  # ξ_o = e^{Λt} ρ_o (11)
         out = {"t": t, "xi": xi, "x": xi @ self.X.T, "u": xi @ self.U.T, "z": xi @ self.Z.T}
         if self.pattern.Pi is not None:
             out["p"] = xi @ self.pattern.Pi.T
@@ -128,12 +141,14 @@ class DesignResult:
         """A readable multi-line summary (what ``patterngen design`` prints)."""
         worst = max(self.residuals.values(), default=0.0)
         spectral = self.closed_loop_poles
-        transient = spectral[np.argsort(-spectral.real)][self.pattern.r :]
+        slowness = np.abs(spectral) if self.plant.discrete else spectral.real
+        transient = spectral[np.argsort(-slowness)][self.pattern.r :]
         lam = np.sort_complex(self.pattern.eigenvalues())
         optimal = self.method not in ("regulator", "separation")  # the baselines are not
+        when = f", discrete time dt = {self.plant.dt}" if self.plant.discrete else ""
         lines = [
             f"patterngen design ({self.method}): n = {self.plant.n}, n_u = {self.plant.n_u}, "
-            f"n_y = {self.plant.n_y}, n_w = {self.plant.n_w}, r = {self.pattern.r}",
+            f"n_y = {self.plant.n_y}, n_w = {self.plant.n_w}, r = {self.pattern.r}{when}",
             f"  optimal transient cost  gamma* = {self.cost:.10g}"
             if optimal
             else f"  transient cost          gamma  = {self.cost:.10g}",

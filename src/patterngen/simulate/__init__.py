@@ -2,11 +2,13 @@
 
 * :func:`simulate_linear` — any :class:`~patterngen.GeneralizedPlant` with any LTI
   controller, exact matrix-exponential discretization, and the steady state (11) that
-  Theorem 2 predicts after each impulse.
+  Theorem 2 predicts after each impulse; a discrete plant and controller are iterated at
+  their samples (:func:`simulate_discrete`).
 * :func:`simulate_nonlinear` — a :class:`~patterngen.nonlinear_plant.NonlinearPlant`
   with an LTI controller or one with a nonlinear pattern generator (54).
 """
 
+from .discrete import simulate_discrete
 from .linear import eigenvectors_48, predict_steady_state, simulate_linear
 from .nonlinear import simulate_nonlinear
 from .result import Simulation, SteadyState
@@ -16,6 +18,7 @@ __all__ = [
     "SteadyState",
     "eigenvectors_48",
     "predict_steady_state",
+    "simulate_discrete",
     "simulate_linear",
     "simulate_nonlinear",
 ]

@@ -5,7 +5,8 @@ from :func:`patterngen.analysis.closed_loop`) is propagated exactly on a uniform
 ``x_cl(t + Δt) = e^{A_cl Δt} x_cl(t)`` with one matrix exponential; an impulse
 ``w_o δ(t − t_k)`` adds ``B_cl w_o`` to the closed-loop state (``B_cl`` contains
 ``B_K D2 w_o``, the controller's jump through the measurement). No ODE solver is involved,
-so the result is exact up to rounding, at any step size.
+so the result is exact up to rounding, at any step size. A discrete plant and controller
+(``dt > 0``) are iterated at their samples instead (:mod:`patterngen.simulate.discrete`).
 """
 
 from __future__ import annotations
@@ -65,8 +66,10 @@ def simulate_linear(
     ----------
     plant : GeneralizedPlant
     controller : control.StateSpace, dict or (A, B, C, D) tuple
-        Any continuous-time LTI controller from y to u (see
-        :func:`patterngen.analysis.controller_arrays`).
+        Any LTI controller from y to u with the plant's time base (see
+        :func:`patterngen.analysis.controller_arrays`). For a discrete plant the loop is
+        iterated at its samples (:func:`~patterngen.simulate.discrete.simulate_discrete`:
+        the grid step must be dt, an impulse is one sample w(k) = w_o).
     t : (N,) array_like
         Uniform, increasing sample times (e.g. ``np.linspace(0, 25, 2501)``).
     impulses : sequence of (t_k, w_o)
@@ -120,6 +123,13 @@ def simulate_linear(
     """
     if not isinstance(plant, GeneralizedPlant):
         raise DimensionError(f"plant should be a GeneralizedPlant, got {type(plant).__name__}")
+    if plant.discrete:
+        from .discrete import simulate_discrete
+
+        return simulate_discrete(
+            plant, controller, t, impulses=impulses, x0=x0, controller_state0=controller_state0,
+            pattern=pattern, X=X, eigenvectors=eigenvectors,
+        )  # fmt: skip
     cl = closed_loop(plant, controller)
     t, dt = time_grid(t)
     imps = impulse_list(impulses, plant.n_w, t)
