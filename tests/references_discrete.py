@@ -80,19 +80,21 @@ def augmented_stable(plant, X, theta) -> bool:
 def random_theta(rng, plant, X, *, spread=0.3, tries=200):
     """A random Θ̊ (order n) stabilizing (A, [B2, −X], C2): a random observer-based
     controller of that plant (random DARE weights) with a random perturbation of every
-    matrix, a direct term included, kept only if the augmented loop is Schur stable."""
+    matrix, a direct term included, kept only if the augmented loop is Schur stable (the
+    perturbation is halved every 10 failed tries: sampled plants sit near |λ| = 1)."""
     A, B2, C2 = plant.A, plant.B2, plant.C2
     n = plant.n
     Bx = np.hstack([B2, -X])
     m, ny = Bx.shape[1], plant.n_y
-    for _ in range(tries):
+    for attempt in range(tries):
         Qw = rng.standard_normal((n, n))
         Rw = rng.standard_normal((m, m))
-        K = -dare(A, Bx, Qw @ Qw.T + 1e-3 * np.eye(n), Rw @ Rw.T + np.eye(m)).K
+        K = dare(A, Bx, Qw @ Qw.T + 1e-3 * np.eye(n), Rw @ Rw.T + np.eye(m)).K  # A + BxK
         Qf = rng.standard_normal((n, n))
-        L = dare(A.T, C2.T, Qf @ Qf.T + 1e-3 * np.eye(n), np.eye(ny)).K.T
-        At, Bt, Ct, Dt = A - Bx @ K + L @ C2, L, -K, np.zeros((m, ny))
-        s = spread * rng.uniform(0, 1)
+        L = dare(A.T, C2.T, Qf @ Qf.T + 1e-3 * np.eye(n), np.eye(ny)).K.T  # A + LC2
+        # observer χ̂⁺ = Aχ̂ + Bx v + L(C2χ̂ − ε), v = Kχ̂
+        At, Bt, Ct, Dt = A + Bx @ K + L @ C2, -L, K, np.zeros((m, ny))
+        s = spread * rng.uniform(0, 1) * 0.5 ** (attempt // 10)  # back off near instability
         At = At + s * rng.standard_normal(At.shape) * np.abs(At).mean()
         Bt = Bt + s * rng.standard_normal(Bt.shape) * (np.abs(Bt).mean() + 1e-3)
         Ct = Ct + s * rng.standard_normal(Ct.shape) * (np.abs(Ct).mean() + 1e-3)
