@@ -36,11 +36,12 @@ def simulate_discrete(
     --------
     >>> import patterngen as pg
     >>> from patterngen.examples import double_integrator
+    >>> from patterngen.simulate import simulate_linear
     >>> plant, pattern, X, U = double_integrator()
     >>> pd, patd = pg.c2d(plant, pattern, 0.1)
     >>> res = pg.design(pd, patd)
-    >>> sim = pg.simulate.simulate_linear(pd, res.controller, np.arange(0, 300) * 0.1,
-    ...                                   impulses=[(0.0, [1.0, 0.0])], pattern=patd, X=res.X)
+    >>> sim = simulate_linear(pd, res.controller, np.arange(0, 300) * 0.1,
+    ...                       impulses=[(0.0, [1.0, 0.0])], pattern=patd, X=res.X)
     >>> bool(np.allclose(sim.target.rho_o, res.rho_o([1.0, 0.0])))
     True
     >>> bool(abs(sim.x[-1, 0] - sim.target.x[-1, 0]) < 1e-6)
