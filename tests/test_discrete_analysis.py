@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
@@ -26,18 +26,23 @@ from references_discrete import h2_discrete, impulse_cost, loop
 SETTINGS = settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-@SETTINGS
-@given(st.integers(0, 2**31 - 1), st.integers(1, 8), st.integers(1, 3))
-@example(6, 6, 1)  # every open-loop mode unstable, cond(𝒫) 6e7: the back ends differ by 1.5e-6
-def test_dare_backends_agree_with_scipy_and_are_verified(seed, n, m):
-    """Both back ends against scipy, to the accuracy the problem allows: a backward-stable
-    answer is off by ≲ eps·‖A‖²/σ_min of the closed-loop Stein operator X ↦ X − A_KᵀXA_K."""
+def dare_data(seed, n, m, *, normalize=True):
+    """A regular DARE (R > 0, cross term): A with spectral radius in [0.3, 1.5] when
+    ``normalize``, else ``randn · U(0.3, 1.5)`` (radius up to ~4: the hard draws below)."""
     rng = np.random.default_rng(seed)
     A = rng.standard_normal((n, n)) * rng.uniform(0.3, 1.5)
+    if normalize:
+        A = A / max(np.abs(np.linalg.eigvals(A)).max(), 1e-12) * rng.uniform(0.3, 1.5)
     B = rng.standard_normal((n, m))
     C = rng.standard_normal((n + m, n))
     D = rng.standard_normal((n + m, m))
-    Q, R, S = C.T @ C, D.T @ D, C.T @ D  # a regular cost (R > 0) with a cross term
+    return A, B, C.T @ C, D.T @ D, C.T @ D
+
+
+def check_against_scipy(A, B, Q, R, S):
+    """Both back ends against scipy, to the accuracy the problem allows: a backward-stable
+    answer is off by ≲ eps·‖A‖²/σ_min of the closed-loop Stein operator X ↦ X − A_KᵀXA_K."""
+    n = A.shape[0]
     ref = sla.solve_discrete_are(A, B, Q, R, s=S)
     for backend in ("slicot", "scipy"):
         with warnings.catch_warnings():
@@ -53,6 +58,23 @@ def test_dare_backends_agree_with_scipy_and_are_verified(seed, n, m):
         K = -np.linalg.solve(Rt, B.T @ sol.P @ A + S.T)
         assert np.allclose(sol.K, K, rtol=1e-9, atol=1e-9 * np.abs(K).max())
         assert np.allclose(sol.R_tilde, Rt)
+
+
+@SETTINGS
+@given(st.integers(0, 2**31 - 1), st.integers(1, 8), st.integers(1, 3))
+def test_dare_backends_agree_with_scipy_and_are_verified(seed, n, m):
+    check_against_scipy(*dare_data(seed, n, m))
+
+
+def test_dare_hard_draws():
+    """Draws of the unnormalized construction. (6, 6, 1): every open-loop mode unstable,
+    cond(𝒫) 6e7, the back ends differ by 1.5e-6 — within the bound. (69646, 8, 1): SB02OD's
+    answer has residual 5e-8 after refinement, scipy's 7e-6: both are refused, with the
+    residual in the message, rather than returned."""
+    check_against_scipy(*dare_data(6, 6, 1, normalize=False))
+    A, B, Q, R, S = dare_data(69646, 8, 1, normalize=False)
+    with pytest.warns(RiccatiFallbackWarning), pytest.raises(RiccatiError, match="residual"):
+        dare(A, B, Q, R, S, backend="slicot")
 
 
 def test_dare_refuses_an_unstabilizable_pair_and_falls_back_with_a_warning(monkeypatch):
