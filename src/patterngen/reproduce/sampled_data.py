@@ -228,7 +228,7 @@ def figure(cmp: Comparison):
     }
     finite = [lp.cost for k in CONTROLLERS for lp in cmp.loops[k] if np.isfinite(lp.cost)]
     top = 1.08 * max(finite) / 1e6  # where an unstable loop (cost ∞) is marked
-    for k in CONTROLLERS:
+    for j, k in enumerate(CONTROLLERS):
         loops = cmp.loops[k]
         ax1.plot(T, [lp.cost / 1e6 for lp in loops], **style[k])
         if k != "discrete":
@@ -236,8 +236,8 @@ def figure(cmp: Comparison):
             ax3.loglog(T, [lp.rate for lp in loops], **style[k])
         unstable = [t for t, lp in zip(T, loops, strict=True) if not np.isfinite(lp.cost)]
         if unstable:
-            ax1.plot(unstable, [top] * len(unstable), ls="none", marker="x", ms=8,
-                     color=style[k]["color"])  # fmt: skip
+            ax1.plot(unstable, [top * (1 + 0.03 * j)] * len(unstable), ls="none", marker="x",
+                     ms=8, color=style[k]["color"])  # fmt: skip
     ax1.axhline(cmp.continuous_cost / 1e6, color="k", lw=0.8, label="continuous optimum γ*")
     ax1.set_xscale("log")
     ax1.set_title(f"Table I ({cmp.category}): transient cost (× at top: unstable)", fontsize=10)
