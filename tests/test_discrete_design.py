@@ -276,6 +276,10 @@ def test_routes_and_errors_in_discrete_time():
         pg.design(plant, pg.TargetPattern([[0.0, 1.0], [-1.0, 0.0]]), X=X, U=U)
     with pytest.raises(ValueError, match="do not apply"):
         pg.design(plant, pattern, X=X, U=U, gap_rtol=1.0)
+    singular = pg.GeneralizedPlant(*plant.matrices[:6], D2=0 * plant.D2, dt=plant.dt)
+    with pytest.raises(pg.errors.RankDeficiencyError, match="no LMI route in discrete") as e:
+        pg.design(singular, pattern, X=X, U=U)
+    assert "method='lmi'" not in str(e.value)
     res = pg.design(plant, pattern, X=X, U=U)
     import control
 

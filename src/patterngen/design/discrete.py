@@ -68,7 +68,7 @@ import numpy as np
 
 from .._arrays import frozen
 from ..analysis.transient import transient_cost
-from ..errors import ConditioningWarning, TimebaseError, VerificationError
+from ..errors import ConditioningWarning, RankDeficiencyError, TimebaseError, VerificationError
 from ..normalize import regular_form
 from ..regulator import dual_regulator_residual
 from .common import check_types, resolve_xu
@@ -144,7 +144,15 @@ def design_discrete(
         )
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
-    form = regular_form(plant)  # RankDeficiencyError for a singular plant
+    try:
+        form = regular_form(plant)
+    except RankDeficiencyError as e:  # the continuous message offers the LMI route
+        text = str(e).split(", or use method='lmi'")[0]
+        raise RankDeficiencyError(
+            f"{text} (there is no LMI route in discrete time)",
+            assumption=e.assumption,
+            matrix=e.matrix,
+        ) from None
     plant.assumptions().require("3(i)", "3(ii)", "2(ii)")
     pair = dare_pair(plant, backend=riccati_backend, form=form)
     X, U, reg = resolve_xu(plant, pattern, X, U, K=pair.K)
