@@ -18,6 +18,7 @@ from functools import cached_property
 import numpy as np
 
 from .._arrays import frozen
+from .._timebase import require_continuous
 from ..linalg.care_pair import CareProblem, care_pair
 from ..linalg.riccati import CareSolution
 from ..normalize import RegularForm, regular_form
@@ -91,7 +92,10 @@ def riccati_pair(
         If the plant is singular (D1 or D2 rank deficient).
     RiccatiError
         If an equation has no verified stabilizing solution.
+    TimebaseError
+        If the plant is discrete (its pair is :func:`~patterngen.design.discrete_h2.dare_pair`).
     """
+    require_continuous(plant, "continuous Theorem 2 (the CARE pair (47))")
     form = regular_form(plant) if form is None else form
     p = form.plant
     S_c, S_f = form.cross_terms  # C1ᵀD1', B1D2'ᵀ (None under Assumption 3)

@@ -31,7 +31,6 @@ import warnings
 import numpy as np
 
 from .._arrays import frozen
-from .._timebase import require_continuous
 from ..analysis.transient import transient_cost
 from ..errors import ConditioningWarning, VerificationError
 from ..normalize import regular_form
@@ -86,7 +85,6 @@ def design_riccati(
 ) -> DesignResult:
     """Theorem 2 design for a regular plant; see :func:`patterngen.design` for the parameters."""
     check_types(plant, pattern)
-    require_continuous(plant, "continuous Theorem 2 route (design_riccati)")
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
     form = regular_form(plant)  # RankDeficiencyError for a singular plant
