@@ -23,11 +23,29 @@ import patterngen as pg
 from patterngen.linalg.dare import dare
 
 
-def h2_discrete(A, B, C, D) -> float:
-    """Σ_k ‖f(k)‖²_F of a Schur-stable discrete system, from W = AWAᵀ + BBᵀ."""
-    assert np.max(np.abs(np.linalg.eigvals(A)), initial=0.0) < 1
-    W = sla.solve_discrete_lyapunov(A, B @ B.T)
-    return float(np.trace(C @ W @ C.T) + np.sum(D * D))
+def h2_discrete(A, B, C, D, *, max_steps=400_000) -> float:
+    """Σ_k ‖f(k)‖²_F of a Schur-stable discrete system, summed sample by sample.
+
+    The sum runs until ρ^{2k} < 1e-20 (ρ the spectral radius), in blocks of 64 steps. A sum
+    of squares has no cancellation; solving W = AWAᵀ + BBᵀ (scipy's ``direct`` method) and
+    forming tr(CWCᵀ) lost up to 2.6e-6 of the SB10ED loop's norm on a sampled plant with a
+    closed-loop pole at 0.994 (tests/test_discrete_design.py), where this sum and the
+    design agree to 4e-11.
+    """
+    rho = float(np.max(np.abs(np.linalg.eigvals(A)), initial=0.0))
+    assert rho < 1
+    steps = min(max_steps, int(np.ceil(np.log(1e-20) / (2 * np.log(max(rho, 1e-300))))) + 64)
+    powers = [np.eye(A.shape[0])]
+    for _ in range(63):
+        powers.append(A @ powers[-1])
+    block = np.stack(powers)  # A^0 … A^63
+    A64 = A @ powers[-1]
+    total, M = float(np.sum(D * D)), B
+    for _ in range(0, steps, 64):
+        F = np.einsum("zn,knm,mw->kzw", C, block, M)  # f(k+1) = C A^k B for 64 k at once
+        total += float(np.sum(F * F))
+        M = A64 @ M
+    return total
 
 
 def loop(plant, Ak, Bk, Ck, Dk):
@@ -153,8 +171,25 @@ def impulse_cost(plant, pattern, controller, *, steps=4000):
     return total
 
 
+def split_cost(plant, pattern, controller) -> float:
+    """The cost (5) by a lean split, for the search: the r largest-modulus modes by an
+    ordered Schur form, a Sylvester decoupling and a discrete Lyapunov equation (no
+    admissibility tests: :func:`augmented_stable` guarantees admissibility, Lemma 2)."""
+    A, B, C, D = loop(plant, *controller)
+    r = pattern.r
+    mod = np.sort(np.abs(np.linalg.eigvals(A)))[::-1]
+    cut2 = ((mod[r - 1] + mod[r]) / 2) ** 2
+    S, Q, sdim = sla.schur(A, output="real", sort=lambda re, im: re * re + im * im > cut2)
+    if sdim != r:
+        return np.inf
+    Zs = sla.solve_sylvester(S[:r, :r], -S[r:, r:], -S[:r, r:])
+    b, c = Q.T @ B, C @ Q
+    return h2_discrete(S[r:, r:], b[r:], c[:, :r] @ Zs + c[:, r:], D)
+
+
 def best_theta(plant, pattern, X, U, rng, *, starts=4, theta0=None):
-    """Multi-start BFGS + Nelder–Mead over the entries of Θ (order n): the best cost found."""
+    """Multi-start BFGS + Nelder–Mead over the entries of Θ (order n): the best cost found,
+    confirmed by transient_cost."""
     n, nu, r, ny = plant.n, plant.n_u, pattern.r, plant.n_y
     shapes = [(n, n), (n, ny), (nu, n), (nu, ny), (r, n), (r, ny)]
     sizes = [a * b for a, b in shapes]
@@ -170,10 +205,9 @@ def best_theta(plant, pattern, X, U, rng, *, starts=4, theta0=None):
         theta = unpack(v)
         if not augmented_stable(plant, X, theta):
             return 1e30
-        c = cost_10(plant, pattern, X, U, theta)
-        return 1e30 if c is None else c
+        return split_cost(plant, pattern, controller_10(plant, pattern, X, U, theta))
 
-    best = np.inf
+    best, arg = np.inf, None
     inits = [] if theta0 is None else [np.concatenate([M.ravel() for M in theta0])]
     inits += [
         np.concatenate([M.ravel() for M in random_theta(rng, plant, X)]) for _ in range(starts)
@@ -181,5 +215,8 @@ def best_theta(plant, pattern, X, U, rng, *, starts=4, theta0=None):
     for v0 in inits:
         res = so.minimize(f, v0, method="BFGS", options={"gtol": 1e-10, "maxiter": 400})
         res = so.minimize(f, res.x, method="Nelder-Mead", options={"maxfev": 4000, "fatol": 1e-12})
-        best = min(best, res.fun)
+        if res.fun < best:
+            best, arg = res.fun, res.x
+    confirmed = cost_10(plant, pattern, X, U, unpack(arg))  # the library's own evaluator
+    assert confirmed is not None and abs(confirmed - best) <= 1e-8 * best
     return best

@@ -44,11 +44,6 @@ problems = st.tuples(
     st.sampled_from(("random", "zoh")),
     st.booleans(),
 )
-#: SB10ED's controller and ours agree to 1e-13 in frequency response on every draw tried;
-#: their closed-loop H2 norms², evaluated from two realizations, agree to 1e-8 only while
-#: cond(𝒫), cond(𝒬) < 1e4 (above, the evaluation itself loses digits; see
-#: test_sb10ed_hard_draws_same_controller).
-SB10ED_COND = 1e4
 
 
 def floor(res):
@@ -66,10 +61,12 @@ def standard_part(res):
 @given(problems)
 @example((1, 3, 1, 1, "rotation", "random", False))
 @example((5, 4, 2, 2, "mixture", "zoh", False))
+@example((707673291, 4, 2, 1, "mixture", "zoh", False))  # was 4e-8 off with a Gramian
 def test_h2_limit_is_sb10ed(params):
+    """Every draw, ill-conditioned ones included (no planted unit-circle modes: SB10ED's
+    own assumptions, see the INFO = 7 test below)."""
     seed, n, nu, ny, kind, family, _ = params
     plant, pattern, X, U = discrete_problem(seed, n, nu, ny, kind, family, False, True)
-    assume(dare_conditioned(plant, SB10ED_COND))  # the H2 evaluation's accuracy (above)
     res = pg.design(plant, pattern, X=X, U=U)
     ref, _ = sb10ed_cost(plant)
     assert abs(res.cost - ref) <= 1e-8 * ref, (res.cost, ref)
@@ -83,21 +80,23 @@ def test_h2_limit_is_sb10ed(params):
     [
         (905934910, 3, 1, 1, "alternating", "zoh", False),  # cond(𝒫) 4e5, cond(𝒬) 3e5
         (1787108532, 4, 1, 1, "jordan", "zoh", False),  # cond(𝒫) 2.5e5
+        (1971450609, 3, 1, 1, "constant", "zoh", False),  # closed-loop pole 0.994
     ],
 )
-def test_sb10ed_hard_draws_same_controller(params):
-    """Hard draws for SB10ED: the controllers coincide; only the H2 evaluation drifts."""
+def test_sb10ed_draws_that_broke_a_gramian_evaluation(params):
+    """On these draws a Gramian evaluation of the SB10ED loop (scipy's direct Stein solve)
+    was off by 1e-8 … 3e-6; the controllers coincide (frequency responses to 1e-9) and the
+    sample-by-sample sum of references_discrete.h2_discrete agrees with the design to 1e-8."""
     import control
 
     plant, pattern, X, U = discrete_problem(*params, zero_xu=True)
-    assert not dare_conditioned(plant, SB10ED_COND)
     res = pg.design(plant, pattern, X=X, U=U, verify="full")
     ref, K = sb10ed_cost(plant)
     ours = control.ss(*standard_part(res), dt=plant.dt)
     theirs = control.ss(*K, dt=plant.dt)
     for z in (0.3, 1j, -0.5, 2.0, np.exp(0.7j)):
         assert abs(ours(z) - theirs(z)) <= 1e-9 * abs(theirs(z))
-    assert abs(res.cost - ref) <= 1e-7 * ref  # the realizations' evaluations, 1e-8 … 3e-8
+    assert abs(res.cost - ref) <= 1e-8 * ref
     assert abs(res.details["cost_independent"] - res.cost) <= 1e-10 * res.cost
 
 
@@ -189,7 +188,7 @@ def test_multistart_search_over_theta_finds_the_design_cost(params):
     res = pg.design(plant, pattern, X=X, U=U)
     best = best_theta(plant, pattern, X, U, np.random.default_rng(0), starts=2)
     assert best >= res.cost * (1 - 1e-9)
-    assert best <= res.cost * (1 + 1e-3), (best, res.cost)
+    assert best <= res.cost * (1 + 1e-6), (best, res.cost)  # measured: 3e-15, 3e-14
 
 
 def test_the_direct_term_is_needed():
