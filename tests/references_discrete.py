@@ -151,12 +151,16 @@ def theta_48d(res):
     )
 
 
-def impulse_cost(plant, pattern, controller, *, steps=4000):
-    """Σ_{k<steps} ‖f(k) − f_u(k)‖²_F with f_u from scipy.linalg.eig (module docstring)."""
+def impulse_cost(plant, pattern, controller, *, max_steps=200_000):
+    """Σ_k ‖f(k) − f_u(k)‖²_F with f_u from scipy.linalg.eig (module docstring), summed
+    until ρ_s^{2k} < 1e-20, ρ_s the largest modulus among the transient modes."""
     Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(M, float)) for M in controller)
     A, B, C, D = loop(plant, Ak, Bk, Ck, Dk)
     w, vl, vr = sla.eig(A, left=True, right=True)
-    idx = np.argsort(-np.abs(w))[: pattern.r]  # the r pattern modes
+    order = np.argsort(-np.abs(w))
+    idx = order[: pattern.r]  # the r pattern modes
+    rho = float(np.abs(w[order[pattern.r]])) if w.size > pattern.r else 0.0
+    steps = min(max_steps, int(np.ceil(np.log(1e-20) / (2 * np.log(max(rho, 1e-300))))) + 2)
     Vr = vr[:, idx]
     Vl = vl[:, idx].conj().T
     Vl = np.linalg.solve(Vl @ Vr, Vl)  # bi-orthonormal: Vl Vr = I

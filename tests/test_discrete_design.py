@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, example, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
-from discrete_problems import DISCRETE_KINDS, dare_conditioned, discrete_problem
+from discrete_problems import DISCRETE_KINDS, discrete_problem
 from patterngen.design.controller import controller_48
 from patterngen.design.discrete_h2 import varrho_d
 from patterngen.simulate import simulate_linear
@@ -115,7 +115,6 @@ def test_sb10ed_refuses_a_planted_unit_circle_mode_the_design_does_not():
 @given(problems)
 def test_cost_is_the_independent_cost_of_the_returned_controller(params):
     plant, pattern, X, U = discrete_problem(*params)
-    assume(dare_conditioned(plant, 1e6))
     res = pg.design(plant, pattern, X=X, U=U, verify="full")
     assert res.method == "riccati" and res.controller.dt == plant.dt
     tc = pg.transient_cost(plant, pattern, res.controller, X=X)
@@ -133,11 +132,7 @@ def test_cost_is_the_independent_cost_of_the_returned_controller(params):
 def test_cost_is_the_truncated_impulse_response_sum(params):
     """Diagonalizable patterns: Σ_k ‖f(k) − Z Λ^{k−1} W‖² with scipy's eigenvectors."""
     plant, pattern, X, U = discrete_problem(*params)
-    assume(dare_conditioned(plant, 1e5))
     res = pg.design(plant, pattern, X=X, U=U)
-    poles = np.abs(res.closed_loop_poles)
-    slowest = np.sort(poles)[::-1][pattern.r]
-    assume(slowest < 0.99)  # the truncation at 4000 samples needs decay 0.99^4000 ≈ 4e-18
     C = res.controller
     ref = impulse_cost(plant, pattern, (C.A, C.B, C.C, C.D))
     assert abs(ref - res.cost) <= 1e-7 * res.cost + floor(res), (ref, res.cost)
@@ -148,7 +143,6 @@ def test_cost_is_the_truncated_impulse_response_sum(params):
 @example((382256944, 4, 1, 1, "constant", "zoh", False))  # near-identity A: Θ search backs off
 def test_random_admissible_controllers_never_beat_the_design(params):
     plant, pattern, X, U = discrete_problem(*params)
-    assume(dare_conditioned(plant, 1e6))
     res = pg.design(plant, pattern, X=X, U=U)
     rng = np.random.default_rng(params[0])
     for _ in range(3):
@@ -161,7 +155,6 @@ def test_random_admissible_controllers_never_beat_the_design(params):
 @given(problems)
 def test_perturbations_of_the_design_theta_never_lower_the_cost(params):
     plant, pattern, X, U = discrete_problem(*params)
-    assume(dare_conditioned(plant, 1e5))
     res = pg.design(plant, pattern, X=X, U=U)
     theta = theta_48d(res)
     assert abs(cost_10(plant, pattern, X, U, theta) - res.cost) <= 1e-8 * res.cost + floor(res)
