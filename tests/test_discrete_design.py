@@ -125,6 +125,18 @@ def test_cost_is_the_independent_cost_of_the_returned_controller(params):
     assert abs(dual - res.cost) <= 1e-8 * res.cost + floor(res)
     for key in ("riccati_P", "riccati_Q", "regulator", "dual_regulator"):
         assert res.residuals[key] <= 1e-9, (key, res.residuals[key])
+    # the optimal direct term is the closed form of docs/discrete_theorem2.md §7, in the
+    # user's signals: D* = (K_o𝒬C2ᵀ + 𝒦₀D2ᵀ)S̃⁻¹, 𝒦₀ = −R̃⁻¹B2ᵀ𝒫B_o
+    _, B1, B2, _, D1, C2, D2 = plant.matrices
+    P, Q, Y, V = res.P, res.Q, res.Y, res.V
+    Rt = D1.T @ D1 + B2.T @ P @ B2
+    St = D2 @ D2.T + C2 @ Q @ C2.T
+    T = np.eye(plant.n) - X @ Y
+    Bo, Ko = T @ B1 - X @ V @ D2, res.K @ T + U @ Y
+    K0 = -np.linalg.solve(Rt, B2.T @ P @ Bo)
+    Dstar = np.linalg.solve(St.T, (Ko @ Q @ C2.T + K0 @ D2.T).T).T
+    D = res.controller.D
+    assert np.linalg.norm(D - Dstar) <= 1e-6 * max(np.linalg.norm(D), 1e-6 * np.linalg.norm(res.K))
 
 
 @SETTINGS
