@@ -235,3 +235,17 @@ def test_continuous_path_is_untouched_by_the_split():
     sampled, _ = pg.c2d(plant, pattern, 0.1)
     with pytest.raises(pg.TimebaseError, match="continuous time"):
         pg.check_admissible(sampled, pattern, res.controller)
+
+
+def test_plant_statespace_round_trip_keeps_dt():
+    rng = np.random.default_rng(2)
+    plant = random_discrete_plant(rng, 3, 1, 2, regular=True, dt=0.02)
+    sys_ = plant.to_statespace()
+    assert sys_.dt == 0.02
+    back = pg.GeneralizedPlant.from_statespace(sys_, nmeas=2, ncon=1)
+    assert back.dt == 0.02 and back.discrete and np.array_equal(back.A, plant.A)
+    lqg = pg.GeneralizedPlant.from_lqg(plant.A, plant.B2, plant.C2, Q=np.eye(3), R=np.eye(1),
+                                       QN=np.eye(3), RN=np.eye(2), dt=0.02)  # fmt: skip
+    assert lqg.dt == 0.02
+    with pytest.raises(pg.TimebaseError, match="sampling period"):
+        pg.GeneralizedPlant(*plant.matrices, dt=float("inf"))
