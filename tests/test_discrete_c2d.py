@@ -16,10 +16,11 @@ import patterngen as pg
 from patterngen.reproduce import sampled_data as sd
 from patterngen.systems import cart_pendulum as cp
 
-#: Periods of the convergence fit [s]: the asymptotic range. (Above ~50 ms the gap of the
-#: oscillating categories changes sign; at 20 … 2.5 ms their fitted order is still 0.80 …
-#: 0.96, at 10 … 1.25 ms 0.93 … 0.98, tending to 1.)
-FIT_PERIODS = (0.01, 0.005, 0.0025, 0.00125)
+#: Periods of the convergence fit [s]: the asymptotic range. The fitted order of the
+#: oscillating categories (iv)–(vi) grows towards 1 as the range moves down: 0.80 … 0.96 over
+#: 20 … 2.5 ms, 0.91 … 0.98 over 10 … 1.25 ms, 0.958 / 0.976 / 0.989 over 5 … 0.625 ms;
+#: (i)–(iii) give 2.000 throughout. (Above ~50 ms the gap of (iv)–(vi) changes sign.)
+FIT_PERIODS = (0.005, 0.0025, 0.00125, 0.000625)
 
 
 def test_c2d_is_the_zoh_of_the_plant_and_the_exact_sampled_pattern():
@@ -78,11 +79,11 @@ def test_sampled_design_converges_to_table_I_and_the_order_is_measured():
             pd, patd, Xd, Ud = sd.sampled_problem(c, T)
             gaps.append(abs(pg.design(pd, patd, X=Xd, U=Ud).cost - gamma) / gamma)
         slopes[c] = np.polyfit(np.log(FIT_PERIODS), np.log(gaps), 1)[0]
-        assert gaps[-1] < 1e-2, (c, gaps)
+        assert gaps[-1] < 2e-3, (c, gaps)
     for c in ("iv", "v", "vi"):
-        assert 0.9 <= slopes[c] <= 1.1, slopes
+        assert 0.93 <= slopes[c] <= 1.07, slopes
     for c in ("i", "ii", "iii"):
-        assert 1.9 <= slopes[c] <= 2.1, slopes
+        assert 1.95 <= slopes[c] <= 2.05, slopes
 
 
 def test_comparison_discrete_optimum_against_discretized_continuous_controllers():
