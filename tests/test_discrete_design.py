@@ -19,12 +19,13 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
-from discrete_problems import DISCRETE_KINDS, discrete_problem
+from discrete_problems import DISCRETE_KINDS, dare_conditioned, discrete_problem
 from patterngen.design.controller import controller_48
 from patterngen.design.discrete_h2 import varrho_d
 from patterngen.simulate import simulate_linear
 from references_discrete import (
     best_theta,
+    controller_10,
     cost_10,
     h2_discrete,
     impulse_cost,
@@ -44,6 +45,27 @@ problems = st.tuples(
     st.sampled_from(("random", "zoh")),
     st.booleans(),
 )
+
+
+#: Above this condition number of 𝒫 or 𝒬 the design may refuse (VerificationError: its
+#: primal and dual costs disagree beyond 1e-7, e.g. 3e-5 at cond(𝒫) = 2e9 in
+#: test_ill_conditioned_draw_is_refused), and nowhere below it.
+REFUSAL_COND = 1e8
+
+
+def designed(plant, pattern, X, U, **kw):
+    """pg.design, or None when it refuses — which the test asserts happens only on an
+    ill-conditioned draw (cond(𝒫) or cond(𝒬) above REFUSAL_COND)."""
+    try:
+        return pg.design(plant, pattern, X=X, U=U, **kw)
+    except (pg.VerificationError, pg.RiccatiError) as e:
+        assert not dare_conditioned(plant, REFUSAL_COND), f"refused a conditioned draw: {e}"
+        return None
+
+
+def accuracy(tc):
+    """The relative accuracy of an independent evaluation: max(1e-8, its rounding bound)."""
+    return max(1e-8, tc.admissibility.rounding_bound)
 
 
 def floor(res):
@@ -115,11 +137,13 @@ def test_sb10ed_refuses_a_planted_unit_circle_mode_the_design_does_not():
 @given(problems)
 def test_cost_is_the_independent_cost_of_the_returned_controller(params):
     plant, pattern, X, U = discrete_problem(*params)
-    res = pg.design(plant, pattern, X=X, U=U, verify="full")
+    res = designed(plant, pattern, X, U, verify="full")
+    if res is None:
+        return
     assert res.method == "riccati" and res.controller.dt == plant.dt
     tc = pg.transient_cost(plant, pattern, res.controller, X=X)
     assert tc.admissible
-    assert abs(tc.cost - res.cost) <= 1e-8 * res.cost + floor(res)
+    assert abs(tc.cost - res.cost) <= accuracy(tc) * res.cost + floor(res)
     primal, dual = varrho_d(plant, X, U, res.Y, res.V, res.controller.D, res.P, res.Q)
     assert abs(primal - res.cost) <= 1e-9 * res.cost + floor(res)
     assert abs(dual - res.cost) <= 1e-8 * res.cost + floor(res)
@@ -144,7 +168,9 @@ def test_cost_is_the_independent_cost_of_the_returned_controller(params):
 def test_cost_is_the_truncated_impulse_response_sum(params):
     """Diagonalizable patterns: Σ_k ‖f(k) − Z Λ^{k−1} W‖² with scipy's eigenvectors."""
     plant, pattern, X, U = discrete_problem(*params)
-    res = pg.design(plant, pattern, X=X, U=U)
+    res = designed(plant, pattern, X, U)
+    if res is None:
+        return
     C = res.controller
     ref = impulse_cost(plant, pattern, (C.A, C.B, C.C, C.D))
     assert abs(ref - res.cost) <= 1e-7 * res.cost + floor(res), (ref, res.cost)
@@ -155,7 +181,9 @@ def test_cost_is_the_truncated_impulse_response_sum(params):
 @example((382256944, 4, 1, 1, "constant", "zoh", False))  # near-identity A: Θ search backs off
 def test_random_admissible_controllers_never_beat_the_design(params):
     plant, pattern, X, U = discrete_problem(*params)
-    res = pg.design(plant, pattern, X=X, U=U)
+    res = designed(plant, pattern, X, U)
+    if res is None:
+        return
     rng = np.random.default_rng(params[0])
     for _ in range(3):
         c = cost_10(plant, pattern, X, U, random_theta(rng, plant, X))
@@ -167,9 +195,13 @@ def test_random_admissible_controllers_never_beat_the_design(params):
 @given(problems)
 def test_perturbations_of_the_design_theta_never_lower_the_cost(params):
     plant, pattern, X, U = discrete_problem(*params)
-    res = pg.design(plant, pattern, X=X, U=U)
+    res = designed(plant, pattern, X, U)
+    if res is None:
+        return
     theta = theta_48d(res)
-    assert abs(cost_10(plant, pattern, X, U, theta) - res.cost) <= 1e-8 * res.cost + floor(res)
+    tc = pg.transient_cost(plant, pattern, controller_10(plant, pattern, X, U, theta), X=X)
+    tol = accuracy(tc)  # the evaluation of this realization is only that accurate
+    assert abs(tc.cost - res.cost) <= tol * res.cost + floor(res)
     rng = np.random.default_rng(params[0])
     scale = max(float(np.abs(M).max(initial=0.0)) for M in theta)
     for _ in range(4):
@@ -179,7 +211,7 @@ def test_perturbations_of_the_design_theta_never_lower_the_cost(params):
             pert = tuple(M + eps * scale * x / norm for M, x in zip(theta, d, strict=True))
             c = cost_10(plant, pattern, X, U, pert)
             if c is not None:  # a large step may leave the admissible set
-                assert c >= res.cost * (1 - 1e-9) - floor(res), (eps, c, res.cost)
+                assert c >= res.cost * (1 - tol) - floor(res), (eps, c, res.cost)
 
 
 @pytest.mark.parametrize(
@@ -194,6 +226,28 @@ def test_multistart_search_over_theta_finds_the_design_cost(params):
     best = best_theta(plant, pattern, X, U, np.random.default_rng(0), starts=2)
     assert best >= res.cost * (1 - 1e-9)
     assert best <= res.cost * (1 + 1e-6), (best, res.cost)  # measured: 3e-15, 3e-14
+
+
+def test_ill_conditioned_draw_is_refused():
+    """A hard draw: a sampled plant whose LQR weight barely sees an unstable mode,
+    cond(𝒫) = 2e9. SB02OD's 𝒫 has residual 5e-9 (> 1e-9: fallback to scipy, 1e-11), and
+    the two forms of ϱ_d then disagree by 3e-5: the design is refused, not returned."""
+    plant, pattern, X, U = discrete_problem(0, 5, 1, 1, "jordan", "zoh", False)
+    assert not dare_conditioned(plant, REFUSAL_COND)
+    with pytest.warns(pg.errors.RiccatiFallbackWarning):
+        with pytest.raises(pg.VerificationError, match="cost_primal_dual") as e:
+            pg.design(plant, pattern, X=X, U=U)
+    assert "\n" not in str(e.value)
+
+
+def test_poorly_evaluable_draw_agrees_within_the_evaluators_bound():
+    """A hard draw for the perturbation test: ‖D‖ = 1.2e3, generator gain 1.2e2; the
+    (10)-form and (48d)-form evaluations differ from the design by ±2.5e-8, inside the
+    rounding bound 4e-6 that check_admissible reports for these loops."""
+    plant, pattern, X, U = discrete_problem(931, 5, 1, 1, "mixture", "zoh", False)
+    res = pg.design(plant, pattern, X=X, U=U, verify="full")
+    tc = pg.transient_cost(plant, pattern, controller_10(plant, pattern, X, U, theta_48d(res)))
+    assert 1e-8 < abs(tc.cost - res.cost) / res.cost <= tc.admissibility.rounding_bound
 
 
 def test_the_direct_term_is_needed():
