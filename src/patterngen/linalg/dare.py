@@ -18,7 +18,12 @@ Back ends: ``slicot`` is SLICOT ``SB02OD`` (generalized Schur method on the exte
 symplectic pencil, with the cross term, through the BSD-3 ``ctrlsys`` binding); ``scipy``
 is :func:`scipy.linalg.solve_discrete_are` (also the extended pencil, with balancing).
 ``auto`` takes SLICOT when a binding is installed. Either answer is refined by Hewer's
-Newton iteration when its residual is above 1e-13.
+Newton iteration when its residual is above ``REFINE_ABOVE`` = 1e-11 — not at 1e-13 as the
+CARE is (:func:`patterngen.linalg.riccati.refine`): on a sampled plant (cond(𝒬) ≈ 1e5) a
+Hewer step from SB02OD's answer (residual 1.7e-13, error 2e-12) lowered the residual to
+7.8e-14 but moved 𝒬 by 4.4e-8, in a direction the residual does not see, and the design's
+cost with it (against SB10ED: 4.4e-8 with the step, 5e-11 without). Over 150 random
+discrete plants, no design's agreement with SB10ED got worse with the higher threshold.
 
 References
 ----------
@@ -41,9 +46,11 @@ from .._arrays import frozen
 from ..errors import RiccatiError, RiccatiFallbackWarning
 from .care_backends import slicot_binding
 
-__all__ = ["DARE_BACKENDS", "DareSolution", "dare", "dare_residual", "refine_dare"]
+__all__ = ["DARE_BACKENDS", "REFINE_ABOVE", "DareSolution", "dare", "dare_residual", "refine_dare"]
 
 DARE_BACKENDS = ("scipy", "slicot")
+#: Residual above which a back end's answer is refined by Hewer's iteration (module doc).
+REFINE_ABOVE = 1e-11
 
 
 @dataclass(frozen=True)
@@ -176,7 +183,7 @@ def dare(
         return dare(A, B, Q, R, S, backend="scipy", rtol=rtol, name=name)
 
 
-def refine_dare(A, B, Q, R, S, P, *, steps: int = 2, target: float = 1e-13) -> np.ndarray:
+def refine_dare(A, B, Q, R, S, P, *, steps: int = 2, target: float = REFINE_ABOVE) -> np.ndarray:
     """Hewer's Newton step: ``P⁺ = A_Kᵀ P⁺ A_K + Q + KᵀRK + SK + KᵀSᵀ``, ``A_K = A + BK``.
 
     One Stein (discrete Lyapunov) solve per step; from a stabilizing ``P`` the iteration
