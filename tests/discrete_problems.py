@@ -3,8 +3,10 @@
 Two families, so that the tests do not rely on one construction:
 
 * ``"random"``: A with a random spectral radius in [0.5, 1.4] (unstable modes included),
-  spec(Λ) planted into A when ``share`` (A = S diag(Λ, A₀) S⁻¹, as tests/conftest.py does
-  in continuous time), and a regular (D1, D2) with both cross terms when ``regular``.
+  spec(Λ) planted into A when ``share`` (A = S diag(Λ, A₀) S⁻¹ with cond(S) ≤ 4; the
+  ``S = randn + 2I`` of tests/conftest.py, ``planting="randn"``, can make ‖A‖ ~ 250 and the
+  costs evaluable only to ~3e-7: test_discrete_design.py keeps two such draws explicitly),
+  and a regular (D1, D2) with both cross terms when ``regular``.
 * ``"zoh"``: pg.c2d of a random continuous plant of tests/conftest.py at a random period,
   with the cost scalings (D2D2ᵀ = I/T: Assumption 3(iv) fails by the scale).
 
@@ -39,7 +41,9 @@ def random_discrete_lam(rng, kind):
     return sla.block_diag(rot, [[1.0, float(rng.uniform(0.1, 1.0))], [0.0, 1.0]])
 
 
-def random_discrete_plant(rng, n, nu, ny, *, share=None, regular=False, dt=0.1):
+def random_discrete_plant(
+    rng, n, nu, ny, *, share=None, regular=False, dt=0.1, planting="conditioned"
+):
     """A random discrete plant (module docstring, family ``"random"``)."""
     nwp, nzp = max(1, n // 2), max(1, n // 2)
     A0 = rng.standard_normal((n, n))
@@ -49,7 +53,10 @@ def random_discrete_plant(rng, n, nu, ny, *, share=None, regular=False, dt=0.1):
         A1 = rng.standard_normal((n - k, n - k))
         if n > k:
             A1 = A1 * (float(rng.uniform(0.3, 1.2)) / max(np.abs(np.linalg.eigvals(A1))))
-        S = rng.standard_normal((n, n)) + 2 * np.eye(n)
+        if planting == "randn":
+            S = rng.standard_normal((n, n)) + 2 * np.eye(n)
+        else:
+            S = random_orthogonal(rng, n) * rng.uniform(0.5, 2.0, n) @ random_orthogonal(rng, n)
         A = S @ sla.block_diag(share, A1) @ np.linalg.inv(S)
     B2 = rng.standard_normal((n, nu))
     C2 = rng.standard_normal((ny, n))
@@ -68,7 +75,9 @@ def random_discrete_plant(rng, n, nu, ny, *, share=None, regular=False, dt=0.1):
     return pg.GeneralizedPlant(A=A, B1=B1, B2=B2, C1=C1, D1=D1, C2=C2, D2=D2, dt=dt)
 
 
-def discrete_problem(seed, n, nu, ny, kind, family="random", share=False, zero_xu=False):
+def discrete_problem(
+    seed, n, nu, ny, kind, family="random", share=False, zero_xu=False, planting="conditioned"
+):
     """(plant, pattern, X, U): a random discrete problem, (X, U) a random member of (9)'s set.
 
     ``family`` is ``"random"`` (``regular=True`` unless ``share``) or ``"zoh"``;
@@ -81,7 +90,9 @@ def discrete_problem(seed, n, nu, ny, kind, family="random", share=False, zero_x
         plant, _ = pg.c2d(random_plant(rng, n, nu, ny), pg.TargetPattern([[0.0]]), T)
         pattern = pg.TargetPattern(Lam, dt=T)
     else:
-        plant = random_discrete_plant(rng, n, nu, ny, share=Lam if share else None, regular=True)
+        plant = random_discrete_plant(
+            rng, n, nu, ny, share=Lam if share else None, regular=True, planting=planting
+        )
         pattern = pg.TargetPattern(Lam, dt=plant.dt)
     r = pattern.r
     if zero_xu:

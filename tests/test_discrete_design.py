@@ -66,8 +66,8 @@ def designed(plant, pattern, X, U, **kw):
 def accuracy(tc, res):
     """The relative accuracy to which two evaluations of one cost can agree: 1e-8, or ten
     times the a-posteriori estimates (the evaluator's rounding bound, the design's
-    primal–dual disagreement), which the draw (1, 3, 1, 1, "constant", "random", True)
-    (‖A‖ = 243, non-normal) exceeded threefold: 2.7e-8 against 8.6e-9 and 4.9e-9."""
+    primal–dual disagreement), which a draw of the "randn" planting (‖A‖ = 243,
+    non-normal) exceeded threefold: 2.7e-8 against 8.6e-9 and 4.9e-9."""
     estimates = (tc.admissibility.rounding_bound, res.residuals["cost_primal_dual"])
     return max(1e-8, 10 * max(estimates))
 
@@ -89,6 +89,7 @@ def standard_part(res):
 @example((5, 4, 2, 2, "mixture", "zoh", False))
 @example((707673291, 4, 2, 1, "mixture", "zoh", False))  # was 4e-8 off with a Gramian
 @example((548, 3, 2, 1, "rotation", "zoh", False))  # was 4.4e-8 off: Hewer step on 𝒬 (dare.py)
+@example((29974639, 4, 1, 1, "rotation", "zoh", False))  # evaluations differ by 3e-9
 def test_h2_limit_is_sb10ed(params):
     """Every draw, ill-conditioned ones included (no planted unit-circle modes: SB10ED's
     own assumptions, see the INFO = 7 test below)."""
@@ -96,10 +97,14 @@ def test_h2_limit_is_sb10ed(params):
     plant, pattern, X, U = discrete_problem(seed, n, nu, ny, kind, family, False, True)
     res = pg.design(plant, pattern, X=X, U=U)
     ref, _ = sb10ed_cost(plant)
-    assert abs(res.cost - ref) <= 1e-8 * ref, (res.cost, ref)
-    assert abs(res.details["cost_h2"] - res.cost) <= 1e-9 * ref
     ours = h2_discrete(*loop(plant, *standard_part(res)))  # our controller, same evaluator
-    assert abs(ours - ref) <= 1e-8 * ref
+    # 1e-8, or ten times the disagreement of two evaluations of our own controller (the
+    # sum and transient_cost): 3e-9 on (29974639, 4, 1, 1, "rotation", "zoh"), γ = 1.5e8
+    tc = pg.transient_cost(plant, pattern, res.controller, X=X).cost
+    tol = max(1e-8, 10 * abs(ours - tc) / tc)
+    assert abs(res.cost - ref) <= tol * ref, (res.cost, ref, tol)
+    assert abs(ours - ref) <= tol * ref
+    assert abs(res.details["cost_h2"] - res.cost) <= 1e-9 * ref
 
 
 @pytest.mark.parametrize(
@@ -130,7 +135,8 @@ def test_sb10ed_draws_that_broke_a_gramian_evaluation(params):
 def test_sb10ed_refuses_a_planted_unit_circle_mode_the_design_does_not():
     """A draw on which SB10ED returns INFO = 7 (its B2ᵀX2B2 test): the DAREs are fine, and
     the design agrees with our own evaluation of its controller and with the impulse sum."""
-    plant, pattern, X, U = discrete_problem(1041361899, 4, 2, 2, "jordan", "random", True, True)
+    plant, pattern, X, U = discrete_problem(1041361899, 4, 2, 2, "jordan", "random", True, True,
+                                            planting="randn")  # fmt: skip
     with pytest.raises(AssertionError, match=r"info = 7"):
         sb10ed_cost(plant)
     res = pg.design(plant, pattern, X=X, U=U, verify="full")
@@ -140,7 +146,6 @@ def test_sb10ed_refuses_a_planted_unit_circle_mode_the_design_does_not():
 
 @SETTINGS
 @given(problems)
-@example((1, 3, 1, 1, "constant", "random", True))  # ‖A‖ = 243: agreement 2.7e-8 (accuracy)
 def test_cost_is_the_independent_cost_of_the_returned_controller(params):
     plant, pattern, X, U = discrete_problem(*params)
     res = designed(plant, pattern, X, U, verify="full")
@@ -248,12 +253,33 @@ def test_ill_conditioned_draw_is_refused():
 
 def test_poorly_evaluable_draw_agrees_within_the_evaluators_bound():
     """A hard draw for the perturbation test: ‖D‖ = 1.2e3, generator gain 1.2e2; the
-    (10)-form and (48d)-form evaluations differ from the design by ±2.5e-8, inside the
-    rounding bound 4e-6 that check_admissible reports for these loops."""
+    (10)-form and (48d)-form evaluations differed from the design by ±2.5e-8 (4e-9 since
+    the DARE is no longer over-refined), inside the rounding bound 4e-6 that
+    check_admissible reports for these loops."""
     plant, pattern, X, U = discrete_problem(931, 5, 1, 1, "mixture", "zoh", False)
     res = pg.design(plant, pattern, X=X, U=U, verify="full")
     tc = pg.transient_cost(plant, pattern, controller_10(plant, pattern, X, U, theta_48d(res)))
-    assert 1e-8 < abs(tc.cost - res.cost) / res.cost <= tc.admissibility.rounding_bound
+    assert abs(tc.cost - res.cost) / res.cost <= tc.admissibility.rounding_bound
+
+
+@pytest.mark.parametrize("nu", [1, 2])
+def test_strongly_non_normal_planted_plant(nu):
+    """Hard draws of the S = randn + 2I planting (‖A‖ = 2.4e2): with n_u = 2 the design is
+    returned and its cost agrees with transient_cost to the library's contract 1e-7 of
+    max(γ*, H2 cost) but only to 3e-7 of γ* itself; with n_u = 1 the two forms of ϱ_d
+    disagree by 3.2e-7 and the design is refused."""
+    plant, pattern, X, U = discrete_problem(56580655, 5, nu, 1, "constant", "random", True,
+                                            planting="randn")  # fmt: skip
+    assert np.linalg.norm(plant.A) > 100
+    if nu == 1:
+        with pytest.raises(pg.VerificationError, match="cost_primal_dual"):
+            pg.design(plant, pattern, X=X, U=U)
+        return
+    res = pg.design(plant, pattern, X=X, U=U, verify="full")
+    tc = pg.transient_cost(plant, pattern, res.controller, X=X)
+    ref = max(res.cost, res.details["cost_h2"])
+    assert abs(tc.cost - res.cost) <= 1e-7 * ref
+    assert abs(tc.cost - res.cost) > 1e-7 * res.cost
 
 
 def test_the_direct_term_is_needed():
