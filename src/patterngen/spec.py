@@ -11,7 +11,11 @@ and the pattern as ``Lam`` (with ``Pi`` optional) or by name, ``pattern = {kind 
 "oscillation", omega = 1.2, amplitudes = [1, 1], phases = [0, 1.5708]}`` (or ``constant``,
 ``ramp``, ``jordan``, or a list of such blocks combined block-diagonally;
 :mod:`patterngen.spec_patterns`), plus either ``X, U`` or ``Cp`` (with ``Pi`` or a
-``pattern`` that has one; ``Dp`` optional). Reading files is the command line's job; this
+``pattern`` that has one; ``Dp`` optional). The optional key ``dt`` (python-control's
+meaning: a sampling period > 0, or ``true``) makes the plant and the pattern
+discrete-time; it is 0 (continuous) when absent. ``Lam`` is then the discrete Λ itself; a
+named pattern is the continuous one sampled, Λ_d = e^{ΛT} (as :func:`patterngen.c2d`
+does), which needs a numeric ``dt``. Reading files is the command line's job; this
 module turns the mapping it read into validated objects, and every problem into one-line
 errors.
 """
@@ -22,7 +26,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 
+from ._timebase import is_discrete, validate_dt
 from .errors import DimensionError
 from .pattern import TargetPattern
 from .plant import GeneralizedPlant
@@ -36,7 +42,7 @@ GENERALIZED_KEYS = ("A", "B1", "B2", "C1", "D1", "C2", "D2")
 LQG_REQUIRED = ("A", "B", "C", "Q", "R", "QN", "RN")
 LQG_KEYS = (*LQG_REQUIRED, "N", "G", "NN")
 #: Keys shared by both forms.
-COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U", "pattern")
+COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U", "pattern", "dt")
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,17 +114,18 @@ def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
             f"{source}: missing matrix/matrices {missing}"
             + ("" if named or "Lam" not in missing else " (or a named 'pattern')")
         )
+    dt = validate_dt(data.get("dt", 0.0), f"{source}: dt")
     pattern = (
-        pattern_from_spec(data["pattern"], f"{source}: pattern")
+        _named_pattern(data["pattern"], dt, source)
         if named
-        else TargetPattern(data["Lam"], data.get("Pi"))
+        else TargetPattern(data["Lam"], data.get("Pi"), dt=dt)
     )
     if "X" not in data and "U" not in data and not (pattern.Pi is not None and "Cp" in data):
         raise DimensionError(
             f"{source}: give either X and U, or Cp and Pi (Dp optional)"
             + (" (this pattern block has no Π: give its values/direction)" if named else "")
         )
-    extra = {"Cp": data.get("Cp"), "Dp": data.get("Dp")}
+    extra = {"Cp": data.get("Cp"), "Dp": data.get("Dp"), "dt": dt}
     if lqg:
         plant = GeneralizedPlant.from_lqg(
             data["A"],
@@ -136,3 +143,16 @@ def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
     else:
         plant = GeneralizedPlant(**{k: data[k] for k in GENERALIZED_KEYS}, **extra)
     return Spec(plant, pattern, data.get("X"), data.get("U"), form, source)
+
+
+def _named_pattern(block, dt, source: str) -> TargetPattern:
+    """A named pattern; in a discrete spec the continuous one sampled, Λ_d = e^{ΛT}."""
+    pattern = pattern_from_spec(block, f"{source}: pattern")
+    if not is_discrete(dt):
+        return pattern
+    if dt is True:
+        raise DimensionError(
+            f"{source}: a named pattern in a discrete-time spec is sampled as e^{{ΛT}}, which "
+            "needs a numeric dt (the sampling period), not dt = true; or give Lam itself"
+        )
+    return TargetPattern(sla.expm(pattern.Lam * dt), pattern.Pi, dt=dt)  # exact sampling

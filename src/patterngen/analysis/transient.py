@@ -10,6 +10,11 @@ decoupling, as in the proof of Lemma 2 via Lemma 8 of [27]), which yields
 * the stable part 𝔉_s = (S22, b2, c1 Z + c2, D) and its H2 norm from a Lyapunov equation;
 * the eigenstructure ``X_cl = Q1 M`` with ``S11 M = M Λ`` and ``Π = H X_cl`` (3);
 * the steady-state map (7): ``ρ_o = W w_o + Y_cl x_cl(0)``, ``z_a = Z e^{Λt} ρ_o``.
+
+A discrete plant and controller (``dt > 0``) are analysed the same way with the unit
+circle in place of the imaginary axis (largest moduli, ``|λ| < 1``, a discrete Lyapunov
+equation and a finite direct term): :mod:`patterngen.analysis.discrete` holds those rules
+and the convention (F_u strictly proper) under which the discrete cost is defined.
 """
 
 from __future__ import annotations
@@ -22,9 +27,11 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
+from .._timebase import require_same_timebase
 from ..pattern import TargetPattern
 from ..plant import GeneralizedPlant
 from .closed_loop import ClosedLoop, closed_loop
+from .discrete import split_for
 
 __all__ = ["AdmissibilityReport", "TransientCost", "check_admissible", "transient_cost"]
 
@@ -81,13 +88,15 @@ class TransientCost:
     Attributes
     ----------
     cost : float or None
-        The cost; ``math.inf`` when 𝔉_s has a direct term ``D1 D_K D2 ≠ 0``; ``None`` when
+        The cost; ``math.inf`` when 𝔉_s has a direct term ``D1 D_K D2 ≠ 0`` (continuous
+        time; in discrete time the direct term is part of the finite cost); ``None`` when
         the controller is not admissible (the cost is then undefined).
     reason : str
         Why ``cost`` is ``None`` or infinite; empty otherwise.
     admissibility : AdmissibilityReport
     W : (r, n_w) ndarray or None
-        ``ρ_o = W w_o`` for an impulse from zero initial state (7).
+        ``ρ_o = W w_o`` for an impulse from zero initial state (7). In discrete time
+        ``ρ_1 = W w_o`` (the pattern coordinate one sample after the impulse).
     Z : (n_z, r) ndarray or None
         ``z_a(t) = Z e^{Λt} ρ_o`` (7).
     stable_part : tuple of ndarray or None
@@ -152,7 +161,10 @@ def transient_cost(
     -------
     TransientCost
         ``cost`` is None when the controller is not admissible and ``math.inf`` when the
-        stable part has a direct feed-through; ``reason`` says which.
+        stable part has a direct feed-through (continuous time only); ``reason`` says
+        which. For a discrete plant and controller, ``cost`` is
+        ``Σ_{k≥0} ‖f_s(k)‖²_F`` with F_u strictly proper
+        (:mod:`patterngen.analysis.discrete`).
 
     Examples
     --------
@@ -176,29 +188,21 @@ def transient_cost(
     Za = c[:, :r] @ M
     As, Bs, Cs, Ds = S22, b[r:], c[:, :r] @ Z_sep + c[:, r:], cl.D
     scale = max(1.0, float(np.linalg.norm(cl.C)) * float(np.linalg.norm(cl.B)))
-    if np.linalg.norm(Ds) > 1e-12 * scale:
-        return TransientCost(
-            math.inf,
-            "infinite: the transient has a direct term D1·D_K·D2 ≠ 0 (an impulse in z)",
-            report,
-            W,
-            Za,
-            (As, Bs, Cs, Ds),
-        )
-    Wc = sla.solve_continuous_lyapunov(As, -Bs @ Bs.T)
-    cost = float(np.trace(Cs @ Wc @ Cs.T))
-    return TransientCost(cost, "", report, W, Za, (As, Bs, Cs, Ds))
+    cost, why = split_for(plant.dt).h2(As, Bs, Cs, Ds, scale)
+    return TransientCost(cost, why, report, W, Za, (As, Bs, Cs, Ds))
 
 
 def _analyze(plant, pattern, cl: ClosedLoop, X):
     """Split the spectrum by count and gap, then test (3). Returns (report, parts)."""
+    require_same_timebase(plant, pattern)
+    split = split_for(plant.dt)
     A = cl.A
     N, r = A.shape[0], pattern.r
     # eigenvalues of the balanced A_bal = D⁻¹AD (D powers of 2: exactly similar), whose
     # error bound eps‖A_bal‖κ_bal is what LAPACK attains (and often far below eps‖A‖κ)
     A_bal, _ = sla.matrix_balance(A, permute=False)
     eigs, vl, vr = sla.eig(A_bal, left=True, right=True)
-    order = np.argsort(-eigs.real, kind="stable")
+    order = np.argsort(-split.slowness(eigs), kind="stable")
     scale = max(1.0, float(np.linalg.norm(A, 1)))
     if N < r:
         return _fail(
@@ -209,22 +213,24 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
     if tra.size:
         k = order[r]  # the slowest transient mode and the accuracy of its computed value
         stab_tol = _eigenvalue_error(A_bal, vl[:, k], vr[:, k])
-        if tra[0].real >= 0:
+        slowest = split.slowness(tra[:1])[0]
+        if split.unstable(slowest, 0.0):
             return _fail(
                 "spectrum",
                 f"besides the r = {r} pattern modes the closed loop has the mode "
-                f"{_fmt(tra[0])}, which is not stable",
+                f"{_fmt(tra[0])}, which is not {split.region}",
                 pat,
                 tra,
             ), None
-        if tra[0].real >= -stab_tol:
+        if split.unstable(slowest, stab_tol):
             uncertain = stab_tol  # decided below by a Lyapunov certificate
     mismatch = _match(pat, pattern.eigenvalues(), scale, pattern.Lam)
     if mismatch:
         return _fail("pattern modes", mismatch, pat, tra), None
-    cut = (pat[-1].real + tra[0].real) / 2 if tra.size else -np.inf
+    slow_pat, slow_tra = split.slowness(pat[-1:])[0], split.slowness(tra[:1])
+    cut = (slow_pat + slow_tra[0]) / 2 if tra.size else -np.inf
     try:
-        T, Q, sdim = sla.schur(A, output="real", sort=lambda z: z.real > cut)
+        T, Q, sdim = sla.schur(A, output="real", sort=split.selector(cut))
     except np.linalg.LinAlgError:  # reordering changed the eigenvalues across the cut
         sdim = -1
     if sdim != r:
@@ -236,12 +242,13 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
             tra,
         ), None
     S11, S12, S22 = T[:r, :r], T[:r, r:], T[r:, r:]
-    if uncertain and not _lyapunov_certificate(S22, float(np.linalg.norm(A))):
+    rounding = STABILITY_FACTOR * np.finfo(float).eps * float(np.linalg.norm(A))
+    if uncertain and not split.certified_stable(S22, rounding):
         return _fail(
             "spectrum",
             f"besides the r = {r} pattern modes the closed loop has the mode "
-            f"{_fmt(tra[0])}, which is not certified stable: it is closer to the imaginary "
-            f"axis than the accuracy {uncertain:.2g} of its computed value "
+            f"{_fmt(tra[0])}, which is not certified {split.region}: it is closer to the "
+            f"boundary than the accuracy {uncertain:.2g} of its computed value "
             f"({STABILITY_FACTOR:g}·eps·‖A_cl‖_F·κ(λ), balanced), and no Lyapunov "
             "certificate covers the rounding of the loop",
             pat,
@@ -257,29 +264,6 @@ def _analyze(plant, pattern, cl: ClosedLoop, X):
     Ycl = np.linalg.solve(M, np.hstack([np.eye(r), -Z]) @ Q.T)
     report = AdmissibilityReport(True, "", "", Xcl, Ycl, pat, tra, bound)
     return report, (Z, S22, Q, M)
-
-
-def _lyapunov_certificate(S22, a_norm: float) -> bool:
-    """Whether the transient block is Hurwitz with a margin that covers rounding.
-
-    With P from ``S22 P + P S22ᵀ = −I``: if P ≻ 0 and ``‖S22 P + P S22ᵀ + I‖₂ +
-    2 STABILITY_FACTOR eps ‖A_cl‖_F ‖P‖₂ < 1``, then every matrix within
-    STABILITY_FACTOR·eps·‖A_cl‖_F of S22 is Hurwitz (Lyapunov: (S + E)P + P(S + E)ᵀ ≺ 0),
-    the computed S22 and the rounding of the closed loop included. Unlike the eigenvalue
-    bound this does not depend on how the perturbation aligns with ill-conditioned
-    eigenvectors, only on its size.
-    """
-    try:
-        P = sla.solve_continuous_lyapunov(S22, -np.eye(S22.shape[0]))
-    except (np.linalg.LinAlgError, ValueError):
-        return False
-    P = (P + P.T) / 2
-    if not np.all(np.isfinite(P)):
-        return False
-    w = np.linalg.eigvalsh(P)
-    residual = np.linalg.norm(S22 @ P + P @ S22.T + np.eye(S22.shape[0]), 2)
-    rounding = 2 * STABILITY_FACTOR * np.finfo(float).eps * a_norm * w[-1]
-    return bool(w[0] > 0 and residual + rounding < 1.0)
 
 
 def _eigenvalue_error(A, left, right) -> float:
