@@ -338,3 +338,29 @@ def test_cli_lqg_spec_errors_are_one_line(tmp_path, capsys, change, args, match)
     out, err = capsys.readouterr()
     assert code == 2 and out == "" and err.count("\n") == 1 and err.startswith("error: ")
     assert re.search(match, err), err
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**31 - 1), st.integers(2, 6), st.integers(1, 3), st.integers(1, 3))
+def test_zero_xu_equals_slicot_sb10hd_with_cross_terms(seed, n, nu, ny):
+    """(X, U) = (0, 0) is the standard H2 problem: SLICOT SB10HD (which takes general D12,
+    D21 of full rank and the cross terms itself) is an independent reference."""
+    ctrlsys = pytest.importorskip("ctrlsys")
+    import scipy.linalg as sla
+
+    rng = np.random.default_rng(seed)
+    plant = random_regular_plant(rng, n, nu, ny)
+    assume(riccati_conditioned(plant, 1e6))
+    P = plant.to_statespace()
+    f = np.asfortranarray
+    ak, bk, ck, dk, _, info = ctrlsys.sb10hd(
+        n, P.B.shape[1], P.C.shape[0], nu, ny, f(P.A), f(P.B), f(P.C), f(P.D), 0.0
+    )
+    assume(info == 0)
+    cl = pg.closed_loop(plant, (ak, bk, ck, dk))
+    assert np.max(np.linalg.eigvals(cl.A).real) < 0  # SB10HD's controller stabilizes
+    W = sla.solve_continuous_lyapunov(cl.A, -cl.B @ cl.B.T)
+    reference = float(np.trace(cl.C @ W @ cl.C.T))
+    pattern = pg.TargetPattern([[0.0]])
+    res = pg.design(plant, pattern, X=np.zeros((n, 1)), U=np.zeros((nu, 1)))
+    assert res.cost == pytest.approx(reference, rel=1e-7)
