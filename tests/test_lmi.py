@@ -29,6 +29,7 @@ from hypothesis import strategies as st
 import patterngen as pg
 from conftest import random_lam, random_plant, well_conditioned
 from patterngen.design import lmi as lmi_module
+from patterngen.design import lmi_sdp
 from patterngen.design.lmi_controller import controller_10
 from patterngen.linalg import care
 from patterngen.systems import cart_pendulum as cp
@@ -290,8 +291,8 @@ def test_printed_J_of_46_fails_when_D1tD1_is_not_identity():
     from patterngen.design.lmi_controller import Reconstruction, theta_40
 
     plant, pattern, X, U = problem(1, 3, 1, 1, "oscillation", cross=True)
-    cands, _ = lmi_module._two_passes(cvxpy, plant, pattern, X, U)
-    best = min(cands, key=lambda c: c["gap"])
+    cands = lmi_module._two_passes(lmi_module._Run(cvxpy, plant, pattern, X, U, {}))
+    best = min(cands, key=lambda c: abs(c["cost"] - c["objective"]))
     sol, phi, scaling = best["sol"], best["phi"], best["scaling"]
     d = scaling.apply(plant, X, U)
     T = np.eye(plant.n) - d.X @ sol["Y"]
@@ -348,7 +349,7 @@ def test_missing_cvxpy_names_the_extra(double_integrator, monkeypatch):
 
 
 def test_solver_status_is_checked(double_integrator, monkeypatch):
-    monkeypatch.setattr(lmi_module, "MAX_ITER", 2)  # Clarabel stops at its iteration limit
+    monkeypatch.setattr(lmi_sdp, "MAX_ITER", 2)  # Clarabel stops at its iteration limit
     with pytest.raises(pg.errors.SolverError, match=r"status") as info:
         pg.design(*double_integrator, method="lmi")
     assert isinstance(info.value, np.linalg.LinAlgError)

@@ -70,42 +70,47 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .._arrays import frozen
 from ..analysis.transient import transient_cost
-from ..errors import (
-    MissingDependencyError,
-    RankDeficiencyError,
-    SolverError,
-    VerificationError,
-)
-from ..plant import GeneralizedPlant
-from ..regulator import dual_regulator_residual, solve_dual_regulator
+from ..errors import ConditioningWarning, MissingDependencyError, SolverError, VerificationError
+from ..regulator import dual_regulator_residual
 from .common import check_types, resolve_xu
+from .lmi_boundary import REGULARIZATIONS, SCALE_FLOOR, back_off, regularized_plant
 from .lmi_controller import controller_10, phi_46, theta_40
 from .lmi_scaling import h2_preconditioner
+from .lmi_sdp import problem_bases, singular_structure, solve_theorem1
 from .result import DesignResult
 
-__all__ = ["design_lmi"]
+__all__ = ["AUTO_MAX_N", "design_lmi"]
 
 #: Skip pass 2 when pass 1 already verifies to |γ − tr ℧| ≤ GAP_TARGET · tr ℧.
 GAP_TARGET = 1e-10
-#: Refuse a design when |γ − tr ℧| > GAP_RTOL · tr ℧ (default of ``gap_rtol``).
-GAP_RTOL = 1e-5
+#: Back off when no minimization verifies with γ − β ≤ GAP_RTOL · s (``gap_rtol``).
+GAP_RTOL = 1e-6
+#: A ConditioningWarning is issued when the returned design's lmi_gap exceeds this.
+WARN_RTOL = 1e-6
 #: Refuse a reconstruction when T = I − XY or R = P̂ − 𝒫̄ is this ill-conditioned.
 COND_MAX = 1e12
-#: Directions of the solution set of (25) below this relative effect on (45) are dropped.
-EFFECTIVE_RTOL = 1e-9
+#: A minimization is credible (its objective may be β) if its point is inside the cones
+#: to −FEAS_ATOL and its cone matrices are below SIZE_MAX (scaled units, where the
+#: predicted solution is O(1)); beyond that rounding (eps · size) exceeds the margins.
+FEAS_ATOL = 1e-7
+SIZE_MAX = 1e7
 #: Largest accepted relative residual of (25) after undoing the scaling.
 DUAL_RTOL = 1e-8
-#: Clarabel's iteration limit.
-MAX_ITER = 400
 #: Clarabel's (tolerance, equilibration) for pass 1 and pass 2; within a pass the next
 #: setting is tried only if the previous one did not end with status "optimal".
 PASS1 = ((1e-9, False), (1e-8, True))
 PASS2 = ((1e-10, False), (1e-8, True))
+#: Statuses whose point is reconstructed and checked (the check decides, not the status).
+USABLE = ("optimal", "optimal_inaccurate")
+#: Largest n for which method="auto" should take this route on singular plants (measured,
+#: module docstring).
+AUTO_MAX_N = 12
 
 
 def design_lmi(
@@ -160,63 +165,157 @@ def design_lmi(
     report = plant.assumptions(X)
     report.require("3(ii)")  # (A, B2) stabilizable, (C2, A) detectable
     report.require("2")
-    _require_full_rank(plant)
-
     t0 = time.perf_counter()
-    extra = dict(solver_options or {})
-    cands, statuses = _two_passes(cp, plant, pattern, X, U, extra)
-    valid = [c for c in cands if c["gap"] is not None]
-    within = [c for c in valid if c["gap"] <= gap_rtol]
-    if within:  # every verified cost is attained: the lowest is the closest to γ*
-        best = min(within, key=lambda c: c["cost"])
-    else:
-        best = min(valid, key=lambda c: c["gap"]) if valid else None
+    run = _Run(cp, plant, pattern, X, U, dict(solver_options or {}))
+    cands = _two_passes(run)
+    ref = _reference(cands)
+    if ref is None:
+        raise SolverError(
+            f"Theorem 1 LMI (45): Clarabel returned no usable point (statuses: "
+            f"{run.statuses}); the problem is ill-conditioned or its optimum is not attained"
+        )
+    beta, cost_lqg = ref["objective"], ref["scaling"].cost_h2
+    scale = max(abs(beta), SCALE_FLOOR * cost_lqg if cost_lqg else 0.0, np.finfo(float).tiny)
+    if not _near(cands, beta, scale, gap_rtol):
+        if run.split:  # a singular plant: regular problems that approach it (lmi_boundary)
+            cands += _regularized(run, gap_rtol, solver_options)
+        if not _near(cands, beta, scale, gap_rtol):
+            cands += back_off(run, ref, scale, cost_lqg)
+    valid = [c for c in cands if c["cost"] is not None]
+    if not valid:
+        raise VerificationError(
+            "Theorem 1 LMI: no solve of (45), no back-off from its boundary and no "
+            f"regularization gave a verified controller; last: {cands[-1]['reason']} "
+            f"(statuses: {run.statuses})"
+        )
+    best = min(valid, key=lambda c: c["cost"])  # every verified cost is attained
+    gap = abs(best["cost"] - beta) / scale
+    if gap > WARN_RTOL:
+        how = f" (backed off by δ = {best['delta']:.0e})" if best["delta"] else ""
+        how += f" (regularized by ε = {best['eps']:.0e})" if best["eps"] else ""
+        side = "above" if best["cost"] > beta else "below (the LMI optimum is inaccurate)"
+        warnings.warn(
+            f"Theorem 1 LMI: the returned controller's verified cost {best['cost']:.10g} is "
+            f"{gap:.1e} (relative) {side} the LMI optimum tr(℧) = {beta:.10g}{how}",
+            ConditioningWarning,
+            stacklevel=3,
+        )
     seconds = time.perf_counter() - t0
-    if best is None:
-        if "optimal" not in statuses:
-            raise SolverError(
-                f"Theorem 1 LMI (45): Clarabel returned status {statuses[-1]!r} "
-                f"(all attempts: {statuses}); the problem is ill-conditioned or its "
-                "optimum is not attained"
-            )
-        raise VerificationError(
-            f"Theorem 1 LMI: no solve gave a valid controller: {cands[-1]['reason']}"
-        )
-    if not best["gap"] <= gap_rtol:
-        raise VerificationError(
-            f"Theorem 1 LMI: the reconstructed controller's verified cost {best['cost']:.10g} "
-            f"disagrees with the LMI objective tr(℧) = {best['objective']:.10g} (relative "
-            f"{best['gap']:.1e} > {gap_rtol:.0e}); the design was not returned"
-        )
-    return _result(plant, pattern, X, U, reg, best, seconds, len(statuses))
+    return _result(plant, pattern, X, U, reg, best, beta, gap, seconds, len(run.statuses))
 
 
-def _two_passes(cp, plant, pattern, X, U, extra=None):
+@dataclass
+class _Run:
+    """One design: the problem, the solver settings, and the log of every conic solve."""
+
+    cp: object
+    plant: object
+    pattern: object
+    X: np.ndarray
+    U: np.ndarray
+    extra: dict
+    statuses: list = field(default_factory=list)
+
+    def __post_init__(self):
+        p = self.plant
+        self.split = not singular_structure(p.D1, p.D2, p.B2, p.C2).regular  # lmi_sdp
+
+    def solve(self, scaling, tol, equilibrate, *, kind, delta=0.0, **program):
+        """One conic solve in ``scaling``; the candidate it gives, or None (no point)."""
+        data = scaling.apply(self.plant, self.X, self.U)
+        bases = problem_bases(data, self.pattern, self.split)
+        sol = solve_theorem1(
+            self.cp, data, self.pattern, tol, equilibrate, self.extra,
+            split=self.split, bases=bases, **program,
+        )  # fmt: skip
+        self.statuses.append(sol["status"])
+        if sol["status"] not in USABLE or "Q" not in sol:
+            return None
+        sol["objective"] = sol["value"] / scaling.cw**2
+        cand = _candidate(self.plant, self.pattern, self.X, self.U, data, scaling, sol)
+        credible = sol["margin"] >= -FEAS_ATOL and sol["size"] <= SIZE_MAX
+        cand.update(scaling=scaling, kind=kind, delta=delta, eps=0.0, credible=credible)
+        cand["status"] = sol["status"]
+        return cand
+
+
+def _near(cands, beta, scale, gap_rtol) -> bool:
+    """Whether a verified candidate has (γ − β) / s ≤ gap_rtol (no back-off needed)."""
+    return any(c["cost"] is not None and (c["cost"] - beta) / scale <= gap_rtol for c in cands)
+
+
+def _reference(cands):
+    """The minimization whose objective is β: the lowest credible "optimal" one, else the
+    lowest credible one, else the one closest to the cones."""
+    mins = [c for c in cands if c["kind"] == "min"]
+    for pool in (
+        [c for c in mins if c["credible"] and c["status"] == "optimal"],
+        [c for c in mins if c["credible"]],
+    ):
+        if pool:
+            return min(pool, key=lambda c: c["objective"])
+    return max(mins, key=lambda c: c["sol"]["margin"]) if mins else None
+
+
+def _two_passes(run):
     """Pass 1 in the predicted scaling; pass 2 rebalanced from pass 1 (module docstring)."""
-    statuses, cands = [], []
+    cands, last = [], None
 
     def attempts(scaling, settings):
-        sol = {}
+        nonlocal last
         for tol, equilibrate in settings:  # the first "optimal" one ends the pass
-            data = scaling.apply(plant, X, U)
-            new = _solve_theorem1(cp, data, pattern, tol, equilibrate, extra)
-            statuses.append(new["status"])
-            sol = new if "Q" in new or "Q" not in sol else sol
-            if new["status"] == "optimal":
-                new["objective"] = new["value"] / scaling.cw**2
-                cand = _candidate(plant, pattern, X, U, data, scaling, new)
-                cand.update(attempts=len(statuses), scaling=scaling)
+            cand = run.solve(scaling, tol, equilibrate, kind="min")
+            if cand is not None:
                 cands.append(cand)
-                break
-        return sol
+                last = cand
+                if cand["status"] == "optimal":
+                    break
 
-    scaling = h2_preconditioner(plant)
-    sol = attempts(scaling, PASS1)
-    done = bool(cands) and cands[-1]["gap"] is not None and cands[-1]["gap"] <= GAP_TARGET
-    if "Q" in sol and not done:
+    scaling = h2_preconditioner(run.plant)
+    attempts(scaling, PASS1)
+    done = last is not None and last["cost"] is not None and last["status"] == "optimal"
+    done = done and abs(last["cost"] - last["objective"]) <= GAP_TARGET * abs(last["objective"])
+    if last is not None and not done:
+        sol = last["sol"]
         scaling = scaling.rebalanced(sol["Q"], sol["P"], sol["value"] / scaling.cw**2)
         attempts(scaling, PASS2)
-    return cands, statuses
+    return cands
+
+
+def _regularized(run, gap_rtol, solver_options):
+    """Candidates from the regular plants of :func:`regularized_plant`, ε in
+    REGULARIZATIONS, each designed by this route and verified on the singular plant."""
+    out = []
+    for eps in REGULARIZATIONS:
+        reg_plant = regularized_plant(run.plant, eps)
+        try:
+            with warnings.catch_warnings():  # the check below is on the singular plant
+                warnings.simplefilter("ignore", ConditioningWarning)
+                res = design_lmi(
+                    reg_plant, run.pattern, run.X, run.U,
+                    gap_rtol=gap_rtol, solver_options=solver_options,
+                )  # fmt: skip
+        except (SolverError, VerificationError) as e:
+            run.statuses.append(f"regularized ε = {eps:.0e}: {type(e).__name__}")
+            continue
+        run.statuses += ["(regularized)"] * int(res.details["lmi_solves"])
+        tc = transient_cost(run.plant, run.pattern, res.controller, X=run.X)
+        ok = tc.cost is not None and math.isfinite(tc.cost)
+        out.append(
+            {
+                "cost": float(tc.cost) if ok else None,
+                "objective": res.details["lmi_bound"],
+                "reason": "" if ok else f"regularized by ε = {eps:.0e}: {tc.reason}",
+                "kind": "regularized",
+                "delta": res.details["lmi_backoff"],
+                "eps": eps,
+                "credible": False,
+                "status": "regularized",
+                "result": res,
+                "tc": tc,
+            }
+        )
+    return out
 
 
 def _import_cvxpy():
@@ -231,123 +330,12 @@ def _import_cvxpy():
     return cvxpy
 
 
-def _require_full_rank(plant: GeneralizedPlant) -> None:
-    for name, M, want, what in (
-        ("D1", plant.D1, plant.n_u, "column"),
-        ("D2", plant.D2, plant.n_y, "row"),
-    ):
-        s = np.linalg.svd(M, compute_uv=False)
-        rank = int(np.sum(s > max(M.shape) * np.finfo(float).eps * (s[0] if s.size else 0.0)))
-        if rank < want:
-            raise RankDeficiencyError(
-                f"Theorem 1 needs matrix {name} of full {what} rank {want}, but rank({name}) = "
-                f"{rank}: then D1 L D2 = 0 in (45) does not force L = 0 (a singular H2 "
-                "problem: a control direction unpenalized in z, or a noise-free measurement)",
-                assumption="Theorem 1",
-                matrix=name,
-            )
-
-
-def _solve_theorem1(cp, d, pattern, tol, equilibrate, extra=None) -> dict:
-    """Minimize tr(℧) subject to (45) and (25) in scaled coordinates ``d``."""
-    A, B1, B2, C1, D1, C2, D2, X, U = d.A, d.B1, d.B2, d.C1, d.D1, d.C2, d.D2, d.X, d.U
-    n, nu, ny, nw, nz, r = (
-        A.shape[0],
-        B2.shape[1],
-        C2.shape[0],
-        B1.shape[1],
-        C1.shape[0],
-        X.shape[1],
-    )
-    Yb, Vb = _effective_basis(_plant_of(d), pattern, d.F, X, U)
-    m = Yb.shape[0]
-    if m:
-        c = cp.Variable(m, name="c")  # (Y, V) = Σ c_k (Y_k, V_k) solves (25)
-        Y = cp.reshape(Yb.reshape(m, -1).T @ c, (r, n), order="C")
-        V = cp.reshape(Vb.reshape(m, -1).T @ c, (r, ny), order="C")
-    else:
-        Y, V = np.zeros((r, n)), np.zeros((r, ny))
-    Q = cp.Variable((n, n), symmetric=True, name="Q")
-    P = cp.Variable((n, n), symmetric=True, name="P")
-    M = cp.Variable((n, n), name="M")
-    G = cp.Variable((n, ny), name="G")
-    H = cp.Variable((nu, n), name="H")
-    Om = cp.Variable((nw, nw), symmetric=True, name="Om")
-    T = np.eye(n) - X @ Y  # T := I − XY
-    N = -X @ V  # N := B2 L − X V with L = 0
-    E = -U @ Y  # E := L C2 − U Y with L = 0
-    bM = cp.bmat([[A @ Q + B2 @ H, A @ T + B2 @ E], [M, P @ A + G @ C2]])  # (45)
-    bG = cp.vstack([T @ B1 + N @ D2, P @ B1 + G @ D2])  # (45)
-    bH = cp.hstack([C1 @ Q + D1 @ H, C1 @ T + D1 @ E])  # (45)
-    bP = cp.bmat([[Q, T], [T.T, P]])  # (45)
-    L1 = cp.bmat([[bM + bM.T, bH.T], [bH, -np.eye(nz)]])
-    L2 = cp.bmat([[bP, bG], [bG.T, Om]])
-    L1, L2 = (L1 + L1.T) / 2, (L2 + L2.T) / 2
-    prob = cp.Problem(cp.Minimize(cp.trace(Om)), [L1 << 0, L2 >> 0])  # (45), closed
-    opts = dict(tol_feas=tol, tol_gap_abs=tol, tol_gap_rel=tol, max_iter=MAX_ITER)
-    opts["equilibrate_enable"] = equilibrate
-    opts.update(extra or {})
-    try:
-        with warnings.catch_warnings():  # the status is checked below
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver="CLARABEL", **opts)
-    except cp.error.SolverError:
-        return {"status": "solver_error"}
-    except TypeError as e:  # cvxpy's message for an unknown Clarabel setting
-        raise ValueError(f"solver_options: {e}") from e
-    if Q.value is None or P.value is None or prob.value is None:
-        return {"status": str(prob.status)}
-    e1 = np.linalg.eigvalsh(L1.value)
-    e2 = np.linalg.eigvalsh(L2.value)
-    return {
-        "status": str(prob.status),
-        "value": float(prob.value),
-        "Q": (Q.value + Q.value.T) / 2,
-        "P": (P.value + P.value.T) / 2,
-        "Y": np.asarray(Y.value if m else Y).reshape(r, n),
-        "V": np.asarray(V.value if m else V).reshape(r, ny),
-        "G": G.value,
-        "H": H.value,
-        "L": np.zeros((nu, ny)),
-        "margin": float(min(-e1[-1], e2[0])),
-        "iterations": int(prob.solver_stats.num_iters or 0),
-    }
-
-
-def _effective_basis(plant, pattern, F, X, U):
-    """An orthonormal basis of the solutions of (25) that matter to (45).
-
-    (45) sees (Y, V) only through XY, UY and XV. Solutions of (25) with XY = UY = XV = 0
-    (e.g. the rows of Y for a zero column of X and U, as in Table I's patterns (i)–(iii))
-    are free: an interior-point solver lets them drift (to 1e6 on the cart–pendulum), and
-    with them S = (I − YX)⁻¹ of (40) and the controller's gains. We drop them, which puts
-    those components of (Y, V) at zero, the minimum-norm choice.
-    """
-    sol_set = solve_dual_regulator(plant, pattern, F=F)  # (25), exactly
-    Yb, Vb = sol_set.Y_basis, sol_set.V_basis
-    m = Yb.shape[0]
-    if m == 0:
-        return Yb, Vb
-    seen = np.hstack(
-        [
-            np.einsum("nr,krm->knm", X, Yb).reshape(m, -1),
-            np.einsum("ur,krm->kum", U, Yb).reshape(m, -1),
-            np.einsum("nr,kry->kny", X, Vb).reshape(m, -1),
-        ]
-    )
-    W, s, _ = np.linalg.svd(seen, full_matrices=False)
-    keep = int(np.sum(s > EFFECTIVE_RTOL * (s[0] if s.size else 0.0)))
-    Wk = W[:, :keep]
-    return np.tensordot(Wk.T, Yb, 1), np.tensordot(Wk.T, Vb, 1)
-
-
-def _plant_of(d) -> GeneralizedPlant:
-    return GeneralizedPlant(A=d.A, B1=d.B1, B2=d.B2, C1=d.C1, D1=d.D1, C2=d.C2, D2=d.D2)
-
-
 def _candidate(plant, pattern, X, U, d, scaling, sol) -> dict:
     """Reconstruct (46), (40), (10) in scaled coordinates, undo the scaling, verify."""
-    out = {"objective": sol["objective"], "gap": None, "cost": None, "reason": "", "sol": sol}
+    out = {"objective": sol["objective"], "cost": None, "reason": "", "sol": sol}
+    if not sol["lifted"]:
+        out["reason"] = "the split LMI (58) is not strictly satisfied: no gain lifts it"
+        return out
     try:
         phi = phi_46(d.A, d.B2, d.C1, d.D1, d.C2, d.X, d.U, *(sol[k] for k in "QPYVGHL"))
         if phi.cond_T > COND_MAX or phi.cond_R > COND_MAX:
@@ -356,40 +344,63 @@ def _candidate(plant, pattern, X, U, d, scaling, sol) -> dict:
     except np.linalg.LinAlgError as e:
         out["reason"] = (
             f"the LMI solution is numerically on the boundary det(I − XY) = 0 or R = P̂ − 𝒫̄ "
-            f"singular ({e}); the optimum is not attained by a strictly feasible point"
+            f"singular ({e})"
         )
         return out
     ctrl = scaling.controller(*controller_10(theta, d.C2, pattern.Lam, d.X, d.U), plant.n)
-    tc = transient_cost(plant, pattern, ctrl, X=X)
-    out.update(phi=phi, theta=theta, ctrl=ctrl, tc=tc)
-    if tc.cost is None or not math.isfinite(tc.cost):
+    Y, V = sol["Y"] @ scaling.Ts_inv, sol["V"] / scaling.sy[None, :]  # Ỹ = Y T_s, Ṽ = V S_y
+    dual_res = dual_regulator_residual(plant.A, plant.C2, pattern.Lam, Y, V)
+    if not dual_res <= DUAL_RTOL:
         out["reason"] = (
-            f"the reconstructed controller failed transient_cost ({tc.reason}); "
-            f"cond(I − XY) = {phi.cond_T:.1e}, cond(R) = {phi.cond_R:.1e}: if the optimum "
-            "needs det(I − XY) → 0 (Lemma 3, e.g. γ* = 0) no strictly feasible LMI point "
-            "reaches it; use method='riccati' when Assumption 3 holds"
+            f"(Y, V) violates the dual regulator equation (25) after unscaling (relative "
+            f"residual {dual_res:.1e} > {DUAL_RTOL:.0e})"
         )
         return out
-    floor = 1e-12 * scaling.cost_h2 if scaling.cost_h2 else np.finfo(float).tiny
-    out["cost"] = tc.cost
-    out["gap"] = abs(tc.cost - sol["objective"]) / max(abs(sol["objective"]), floor)
+    tc = transient_cost(plant, pattern, ctrl, X=X)  # the independent check
+    out.update(phi=phi, theta=theta, ctrl=ctrl, tc=tc, Y=Y, V=V, dual_res=dual_res)
+    if tc.cost is None or not math.isfinite(tc.cost):  # inf: a direct term D1 D_K D2 ≠ 0
+        out["reason"] = (
+            f"the reconstructed controller failed transient_cost ({tc.reason}); "
+            f"cond(I − XY) = {phi.cond_T:.1e}, cond(R) = {phi.cond_R:.1e}"
+        )
+        return out
+    out["cost"] = float(tc.cost)
     return out
 
 
-def _result(plant, pattern, X, U, reg, best, seconds, solves) -> DesignResult:
+def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves) -> DesignResult:
     import control
 
-    sol, phi, theta, tc = best["sol"], best["phi"], best["theta"], best["tc"]
+    tc = best["tc"]
+    adm = tc.admissibility
+    poles = np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
+    common = {
+        "lmi_objective": beta,
+        "lmi_gap": gap,
+        "lmi_backoff": best["delta"],
+        "lmi_regularization": best["eps"],
+        "lmi_bound": best["objective"],
+        "lmi_solves": float(solves),
+        "lmi_seconds": seconds,
+    }
+    if "result" in best:  # designed for regularized_plant, verified on this plant
+        res = best["result"]
+        details = {k: v for k, v in res.details.items() if k != "cost_h2"}
+        return replace(
+            res,
+            plant=plant,
+            cost=float(tc.cost),
+            W=frozen(tc.W),
+            Z=frozen(tc.Z),
+            closed_loop_poles=frozen(poles),
+            Y_cl=frozen(adm.Y_cl),
+            residuals={**res.residuals, **reg, "lmi_gap": gap},
+            details={**details, **common},
+        )
+    sol, phi, theta = best["sol"], best["phi"], best["theta"]
     scaling = best["scaling"]
     Ti = scaling.Ts_inv
-    Y = sol["Y"] @ Ti  # Ỹ = Y T_s
-    V = sol["V"] / scaling.sy[None, :]  # Ṽ = V S_y
-    dual_res = dual_regulator_residual(plant.A, plant.C2, pattern.Lam, Y, V)
-    if not dual_res <= DUAL_RTOL:
-        raise VerificationError(
-            f"Theorem 1 LMI: (Y, V) violates the dual regulator equation (25) after "
-            f"unscaling (relative residual {dual_res:.1e} > {DUAL_RTOL:.0e})"
-        )
+    Y, V, dual_res = best["Y"], best["V"], best["dual_res"]
     K = scaling.su[:, None] * phi.K @ Ti  # u = S_u K̃ T_s⁻¹ x
     Pbar = Ti.T @ phi.Pbar @ Ti
     Vtilde = -theta[5] / scaling.sy[None, :]  # −D_θ2, as a gain on y (not ỹ = S_y⁻¹y)
@@ -404,21 +415,16 @@ def _result(plant, pattern, X, U, reg, best, seconds, solves) -> DesignResult:
         states=[f"q[{i}]" for i in range(plant.n)] + [f"xi[{j}]" for j in range(pattern.r)],
         name="pattern_controller_lmi",
     )
-    adm = tc.admissibility
-    poles = np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
     details = {
-        "lmi_objective": best["objective"],
-        "lmi_gap": best["gap"],
+        **common,
         "lmi_margin": sol["margin"],
-        "lmi_solves": float(solves),
         "lmi_iterations": float(sol["iterations"]),
-        "lmi_seconds": seconds,
         "cond_T": phi.cond_T,
         "cond_R": phi.cond_R,
     }
-    if scaling.cost_h2 is not None:
+    if scaling.cost_h2 is not None and not scaling.regularized:
         details["cost_h2"] = scaling.cost_h2
-    residuals = {**reg, "dual_regulator": dual_res, "lmi_gap": best["gap"]}
+    residuals = {**reg, "dual_regulator": dual_res, "lmi_gap": gap}
     return DesignResult(
         plant=plant,
         pattern=pattern,

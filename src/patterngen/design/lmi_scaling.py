@@ -32,7 +32,7 @@ balancing of A and unit channel scalings.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -40,10 +40,12 @@ import scipy.linalg as sla
 from ..errors import RiccatiError
 from ..linalg.riccati import care
 
-__all__ = ["LmiScaling", "ScaledData", "h2_preconditioner"]
+__all__ = ["LmiScaling", "ScaledData", "h2_preconditioner", "input_weight"]
 
 #: Eigenvalues of the predicted Q and P are floored at this fraction of the largest.
 EIG_FLOOR = 1e-12
+#: Singular plants: the prediction solves the H2 problem with D1ᵀD1 (D2D2ᵀ) + ε I.
+REGULARIZATION = 1e-6
 
 
 @dataclass(frozen=True)
@@ -78,7 +80,10 @@ class LmiScaling:
     K, F : ndarray or None
         The gains (original coordinates) used for S_u and S_y.
     cost_h2 : float or None
-        The standard H2 optimum ϱ(0, 0) when the Riccati equations were solved.
+        The standard H2 optimum ϱ(0, 0) when the Riccati equations were solved; for a
+        singular plant that of the regularized problem, an upper bound on ϱ(0, 0).
+    regularized : bool
+        Whether D1ᵀD1 or D2D2ᵀ was regularized (a singular plant, REGULARIZATION).
     """
 
     Ts: np.ndarray
@@ -90,6 +95,7 @@ class LmiScaling:
     K: np.ndarray | None = None
     F: np.ndarray | None = None
     cost_h2: float | None = None
+    regularized: bool = False
 
     def apply(self, plant, X, U) -> ScaledData:
         """The scaled problem data."""
@@ -129,7 +135,8 @@ class LmiScaling:
         Qo = self.Ts @ Q @ self.Ts.T
         Po = self.Ts_inv.T @ P @ self.Ts_inv
         cost = max(cost, 1e-6 / self.cw**2)  # γ* ≈ 0 is no scale: keep ≥ 1e-6 of the old one
-        return _build(Qo, Po, self.K, self.F, cost, "lmi", self.cost_h2)
+        new = _build(Qo, Po, self.K, self.F, cost, "lmi", self.cost_h2, self.su, self.sy)
+        return replace(new, regularized=self.regularized)
 
 
 def h2_preconditioner(plant) -> LmiScaling:
@@ -143,7 +150,9 @@ def h2_preconditioner(plant) -> LmiScaling:
     ('h2', 6.0)
     """
     A, B1, B2, C1, D1, C2, D2 = plant.matrices
-    R1, R2 = D1.T @ D1, D2 @ D2.T
+    eps1, eps2 = _regularization(D1, C1, B2, A), _regularization(D2.T, B1.T, C2.T, A.T)
+    R1 = D1.T @ D1 + eps1 * np.eye(plant.n_u)
+    R2 = D2 @ D2.T + eps2 * np.eye(plant.n_y)
     try:
         lqr = care(A, B2, C1.T @ C1, R1, C1.T @ D1, name="H2 preconditioner (LQR)")
         kal = care(A.T, C2.T, B1 @ B1.T, R2, B1 @ D2.T, name="H2 preconditioner (Kalman)")
@@ -155,17 +164,34 @@ def h2_preconditioner(plant) -> LmiScaling:
     Pc = lqr.P
     cost = float(np.sum(B1 * (Pc @ B1)) + np.sum((K @ kal.P) * (R1 @ K)))  # LQG optimum
     floor = _psd_floor(Pc)
-    return _build(np.linalg.inv(floor), Pc + S0, K, F, cost, "h2", cost)
+    scaling = _build(np.linalg.inv(floor), Pc + S0, K, F, cost, "h2", cost)
+    return replace(scaling, regularized=bool(eps1 or eps2))
 
 
-def _build(Q, P, K, F, cost, source, cost_h2) -> LmiScaling:
+def input_weight(D, C, B, A) -> float:
+    """``max(‖D‖, ‖C‖‖B‖/‖A‖)``: the size of an input's effect on an output directly and
+    through the plant in the band of its dynamics, the unit of a regularization weight."""
+    nA = max(float(np.linalg.norm(A, 2)), np.finfo(float).tiny)
+    return max(float(np.linalg.norm(D, 2)), float(np.linalg.norm(C, 2) * np.linalg.norm(B, 2)) / nA)
+
+
+def _regularization(D, C, B, A) -> float:
+    """0 if D has full column rank, else ``REGULARIZATION · input_weight²``."""
+    if np.linalg.matrix_rank(D) == D.shape[1]:
+        return 0.0
+    return REGULARIZATION * input_weight(D, C, B, A) ** 2
+
+
+def _build(Q, P, K, F, cost, source, cost_h2, su=None, sy=None) -> LmiScaling:
     Lq, Lp = _factor(Q), _factor(P)
     W, sv, _ = np.linalg.svd(Lq.T @ Lp)
     sv = np.maximum(sv, np.finfo(float).tiny)
     Ts = Lq @ W / np.sqrt(sv)[None, :]  # T_s⁻¹ Q T_s⁻ᵀ = T_sᵀ P T_s = diag(sv)
     Ti = np.linalg.inv(Ts)
-    su = _unit(np.linalg.norm(K @ Ts, axis=1))
-    sy = 1.0 / _unit(np.linalg.norm(Ti @ F, axis=0))
+    if K is not None:  # else keep the channel scalings given (a diagonal fallback's ones)
+        su = _unit(np.linalg.norm(K @ Ts, axis=1))
+    if F is not None:
+        sy = 1.0 / _unit(np.linalg.norm(Ti @ F, axis=0))
     cw = 1.0 / np.sqrt(cost) if cost > 0 and np.isfinite(cost) else 1.0
     return LmiScaling(Ts, Ti, su, sy, float(cw), source, K, F, cost_h2)
 
