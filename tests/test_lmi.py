@@ -1,35 +1,38 @@
-"""Theorem 1 (method="lmi") against independent computations.
+"""Theorem 1 (method="lmi") against independent computations: regular plants.
 
 Achieved accuracy (relative, verified cost of the returned controller):
 
 * against Theorem 2 on the cart–pendulum (all six Table I patterns): ≤ 1.1e-7 (asserted: 5e-7);
 * against Theorem 2 on random well-conditioned plants with n ≤ 5: median 2e-11, worst
   observed 2e-6 (asserted: 1e-5, the target of issue 4);
-* on plants that violate Assumption 3 (no Theorem 2): the LMI's (Y, V) with the H2-optimal
-  Φ of the augmented plant (37), computed by two cross-term Riccati equations, reproduce
-  the cost to 1e-10 typically, 2e-6 at worst (asserted: 1e-5), and neither BFGS over the
-  solution set of (25) nor random admissible controllers of the form (10) do better.
+* on plants that violate Assumption 3 (cross terms, D1ᵀD1 ≠ I, D2D2ᵀ ≠ I): against
+  Theorem 2 with cross terms (:func:`theorem2_cross`, min of ϱ over (25) by least
+  squares) ≤ 1e-9 typically, asserted 1e-6; and the H2 optimum of the augmented plant (37)
+  at the LMI's (Y, V) (Lemma 4) agrees; random admissible controllers do no better.
 
 "Well-conditioned" excludes draws whose H2 Riccati solutions have condition numbers above
 1e5 or transient poles within 0.05 of the imaginary axis: there Clarabel can stop at
 "optimal" 1e-4..1e-3 above the optimum (a documented limitation of the route, design/lmi.py).
+Draws on the boundary of (45) (γ* ≪ the LQG cost, det(I − XY) → 0) are not skipped: the
+route backs off and the tests assert that the reported lmi_gap bounds the suboptimality.
+Singular plants: tests/test_lmi_singular.py; the back-off itself: tests/test_lmi_boundary.py.
 """
 
 from __future__ import annotations
 
 import sys
+import warnings
 
 import numpy as np
 import pytest
 import scipy.linalg as sla
-import scipy.optimize as so
-from hypothesis import HealthCheck, Phase, assume, given, settings
+from hypothesis import HealthCheck, Phase, assume, example, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
 from conftest import random_lam, random_plant, well_conditioned
 from patterngen.design import lmi as lmi_module
-from patterngen.design import lmi_sdp
+from patterngen.design import lmi_boundary, lmi_sdp
 from patterngen.design.lmi_controller import controller_10
 from patterngen.linalg import care
 from patterngen.systems import cart_pendulum as cp
@@ -146,6 +149,8 @@ def test_cart_pendulum_table_i_matches_theorem_2(name):
 
 # -------------------------------------------------------- random plants, Assumption 3
 @SETTINGS
+@example(seed=903750, n=2, nu=2, ny=2, kind="mixture", share=False)  # γ* = 0, β = 1e-10
+@example(seed=212989277, n=4, nu=1, ny=1, kind="mixture", share=False)  # γ* = 1.75e-5 LQG
 @given(
     st.integers(0, 2**31 - 1),
     st.integers(2, 5),
@@ -158,64 +163,144 @@ def test_random_plants_match_theorem_2(seed, n, nu, ny, kind, share):
     plant, pattern, X, U = problem(seed, n, nu, ny, kind, share=share)
     ref = pg.design(plant, pattern, X=X, U=U)
     assume(well_conditioned(ref, margin=0.05) and riccati_conditioning(plant) < COND_MAX)
-    # not near the boundary det(I − XY) = 0 of (36), where (46) needs T⁻¹ (Lemma 3), and
-    # not γ* ≪ the LQG cost (Λ nearly absorbs the plant, r = n), where the LMI optimum is
-    # degenerate: at γ* = 1.75e-5 · LQG (seed 212989277, n = r = 4) Clarabel's objective
-    # was 1 % off and the route refused with VerificationError, as documented in lmi.py
-    assume(np.linalg.cond(np.eye(n) - X @ ref.Y) < 1e6)
-    assume(ref.cost > 1e-4 * ref.details["cost_h2"])
-    res = pg.design(plant, pattern, X=X, U=U, method="lmi")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", pg.errors.ConditioningWarning)
+        res = pg.design(plant, pattern, X=X, U=U, method="lmi")
     assert res.method == "lmi" and res.verification == "full"
-    assert res.cost == pytest.approx(ref.cost, rel=1e-5)
-    assert res.details["lmi_gap"] <= 1e-5
     assert res.residuals["dual_regulator"] <= 1e-9
-    # Lemma 5: the LMI's 𝒫̄ = Q⁻¹ bounds the LQR Riccati solution 𝒫 from above
-    assert np.linalg.eigvalsh(res.P - ref.P).min() >= -1e-5 * np.linalg.norm(ref.P)
+    assert_honest(res, ref.cost, caught)
+    boundary = (
+        np.linalg.cond(np.eye(n) - X @ ref.Y) > 1e6 or ref.cost < 1e-4 * ref.details["cost_h2"]
+    )
+    if not boundary:  # away from the boundary of (45): Theorem 2's cost to 1e-5
+        assert res.cost == pytest.approx(ref.cost, rel=1e-5)
+        assert res.details["lmi_gap"] <= 1e-5
+        # Lemma 5: the LMI's 𝒫̄ = Q⁻¹ bounds the LQR Riccati solution 𝒫 from above
+        assert np.linalg.eigvalsh(res.P - ref.P).min() >= -1e-5 * np.linalg.norm(ref.P)
+
+
+def assert_honest(res, optimum, caught=(), *, lqg=None):
+    """The verified cost is attained and not below the optimum, and the reported lmi_gap
+    bounds its distance to the optimum up to 1e-6 of the unit lmi_scale and Clarabel's
+    absolute accuracy 1e-9 γ_LQG (its tolerance in the scaling where γ_LQG is 1; this
+    matters only where γ* ≈ 0, e.g. β = 1e-10 at γ* = 0, γ_LQG = 5); a design more than
+    1e-6 from the LMI optimum came with a ConditioningWarning."""
+    s, gap = res.details["lmi_scale"], res.details["lmi_gap"]
+    slack = 1e-6 * s + 1e-9 * (res.details["cost_h2"] if lqg is None else lqg)
+    tc = pg.transient_cost(res.plant, res.pattern, res.controller, X=res.X)
+    assert tc.admissible, tc.reason
+    assert tc.cost == pytest.approx(res.cost, rel=1e-9, abs=1e-12 * s)
+    assert res.cost >= optimum - slack - 1e-9 * abs(optimum)  # no controller beats γ*
+    assert res.cost - optimum <= gap * s + slack
+    warned = any(issubclass(w.category, pg.errors.ConditioningWarning) for w in caught)
+    assert warned == (gap > lmi_module.WARN_RTOL)
 
 
 # ------------------------------------------------------ random plants, no Assumption 3
-def _coordinates(dual_set, Y, V):
-    """c with (Y, V) = Σ c_k (Y_k, V_k) (the basis is orthonormal)."""
-    return np.tensordot(dual_set.Y_basis, Y, 2) + np.tensordot(dual_set.V_basis, V, 2)
+def _factor(M):
+    w, E = np.linalg.eigh((M + M.T) / 2)
+    return E * np.sqrt(np.maximum(w, 0.0))[None, :]
+
+
+def theorem2_cross(plant, pattern, X, U):
+    """γ* by Theorem 2 with cross terms (SPEC-NOTES §7), for a regular plant.
+
+    With R_u = D1ᵀD1, R_y = D2D2ᵀ: 𝒫 from Aᵀ𝒫 + 𝒫A − (𝒫B2 + C1ᵀD1)R_u⁻¹(B2ᵀ𝒫 + D1ᵀC1) +
+    C1ᵀC1 = 0, 𝒦 = −R_u⁻¹(B2ᵀ𝒫 + D1ᵀC1), 𝒬 from the dual equation with B1D2ᵀ, and
+    ϱ(Y, V) = tr(𝒫B_oB_oᵀ) + tr(𝒬K_oᵀR_uK_o) with B_o = TB1 − XVD2, K_o = 𝒦T + UY, T = I − XY
+    (rescaling u by R_u^½ and y by R_y^½ reduces this to §7's D1ᵀD1 = I, D2D2ᵀ = I).
+    ϱ is a convex quadratic in the coordinates c of (Y, V) in a basis of (25); its minimum
+    is a linear least-squares problem. Returns (ϱ*, Y*, V*). No LMI, no cvxpy.
+    """
+    A, B1, B2, C1, D1, C2, D2 = plant.matrices
+    Ru, Ry = D1.T @ D1, D2 @ D2.T
+    Pc = sla.solve_continuous_are(A, B2, C1.T @ C1, Ru, s=C1.T @ D1)
+    Qk = sla.solve_continuous_are(A.T, C2.T, B1 @ B1.T, Ry, s=B1 @ D2.T)
+    Kc = -np.linalg.solve(Ru, B2.T @ Pc + D1.T @ C1)
+    Fp, Fq, Rh = _factor(Pc), _factor(Qk), _factor(Ru).T
+    dual_set = pg.solve_dual_regulator(plant, pattern)
+
+    def residual(Y, V, T):  # the vector whose squared norm is ϱ, affine in (Y, V)
+        Bo = T @ B1 - X @ V @ D2
+        Ko = Kc @ T + U @ Y
+        return np.concatenate([(Fp.T @ Bo).ravel(), (Rh @ Ko @ Fq).ravel()])
+
+    r, n = pattern.r, plant.n
+    zero_Y, zero_V = np.zeros((r, n)), np.zeros((r, plant.n_y))
+    b0 = residual(zero_Y, zero_V, np.eye(n))
+    G = np.column_stack(
+        [
+            residual(Yk, Vk, -X @ Yk)
+            for Yk, Vk in zip(dual_set.Y_basis, dual_set.V_basis, strict=True)
+        ]
+        or [np.zeros_like(b0)]
+    )
+    c = np.linalg.lstsq(G, -b0, rcond=None)[0]
+    res = b0 + G @ c
+    c = c[: dual_set.dimension]
+    Y = np.tensordot(c, dual_set.Y_basis, 1) if dual_set.dimension else zero_Y
+    V = np.tensordot(c, dual_set.V_basis, 1) if dual_set.dimension else zero_V
+    return float(res @ res), Y, V
+
+
+def general_problem(seed, n, nu, ny, kind):
+    """A random regular plant without Assumption 3: dense random D1 (full column rank,
+    D1ᵀD1 ≠ I, D1ᵀC1 ≠ 0) and D2 (full row rank, B1D2ᵀ ≠ 0)."""
+    rng = np.random.default_rng(seed)
+    Lam = random_lam(rng, kind)
+    nw, nz = n // 2 + ny, n // 2 + nu
+    plant = pg.GeneralizedPlant(
+        A=rng.standard_normal((n, n)),
+        B1=rng.standard_normal((n, nw)),
+        B2=rng.standard_normal((n, nu)),
+        C1=rng.standard_normal((nz, n)),
+        D1=rng.standard_normal((nz, nu)),
+        C2=rng.standard_normal((ny, n)),
+        D2=rng.standard_normal((ny, nw)),
+    )
+    pattern = pg.TargetPattern(Lam)
+    sol = pg.solve_regulator(plant, pattern)
+    X, U = sol.point(rng.standard_normal(sol.dimension))
+    return plant, pattern, X, U
+
+
+def test_theorem2_cross_is_theorem_2_under_assumption_3():
+    """The reference is right where Theorem 2 applies (so it can be trusted without it)."""
+    for seed in range(3):
+        plant, pattern, X, U = problem(seed, 4, 2, 1, "mixture")
+        assert theorem2_cross(plant, pattern, X, U)[0] == pytest.approx(
+            pg.design(plant, pattern, X=X, U=U).cost, rel=1e-9
+        )
 
 
 @lmi_settings(15)
+@example(seed=1, n=3, nu=1, ny=1, kind="oscillation", dense=False)  # also used below
+@example(seed=212, n=4, nu=1, ny=2, kind="oscillation", dense=True)
 @given(
     st.integers(0, 2**31 - 1),
-    st.integers(2, 4),
+    st.integers(2, 5),
     st.integers(1, 2),
     st.integers(1, 2),
     st.sampled_from(KINDS),
+    st.booleans(),
 )
-def test_plants_without_assumption_3_are_optimal(seed, n, nu, ny, kind):
-    plant, pattern, X, U = problem(seed, n, nu, ny, kind, cross=True)
-    assume(pattern.r < n)  # r ≥ n: γ* = 0 on the boundary det(I − XY) = 0, see below
+def test_plants_without_assumption_3_are_optimal(seed, n, nu, ny, kind, dense):
+    make = general_problem if dense else lambda *a: problem(*a, cross=True)
+    plant, pattern, X, U = make(seed, n, nu, ny, kind)
     assume(riccati_conditioning(plant) < COND_MAX)
     failing = {c.label for c in plant.assumptions(X).failures()}
     assert {"3(iii)", "3(iv)"} <= failing  # the test is about such plants
     with pytest.raises(pg.OrthogonalityError):
         pg.design(plant, pattern, X=X, U=U)  # Theorem 2 refuses them
-    res = pg.design(plant, pattern, X=X, U=U, method="lmi")
-    tc = pg.transient_cost(plant, pattern, res.controller, X=X)
-    assert tc.admissible, tc.reason
-    assert tc.cost == pytest.approx(res.details["lmi_objective"], rel=1e-5)
-    # Lemma 4: with (Y, V) fixed the problem is a standard H2 problem for (37); its Riccati
-    # optimum at the LMI's (Y, V) is the LMI's cost
-    assert wp(plant, pattern, X, U, res.Y, res.V) == pytest.approx(res.cost, rel=1e-5)
-    # ... and no (Y, V) of (25) does better: BFGS from (Y, V) = 0 and from the LMI's point
-    dual_set = pg.solve_dual_regulator(plant, pattern)
-
-    def f(c):
-        Y = np.tensordot(c, dual_set.Y_basis, 1)
-        V = np.tensordot(c, dual_set.V_basis, 1)
-        try:
-            return wp(plant, pattern, X, U, Y, V)
-        except (np.linalg.LinAlgError, ValueError):
-            return 1e300
-
-    for c0 in (np.zeros(dual_set.dimension), _coordinates(dual_set, res.Y, res.V)):
-        best = so.minimize(f, c0, method="BFGS", options={"gtol": 1e-9, "maxiter": 200}).fun
-        assert best >= res.cost * (1 - 1e-5)
+    optimum, Y_opt, _ = theorem2_cross(plant, pattern, X, U)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", pg.errors.ConditioningWarning)
+        res = pg.design(plant, pattern, X=X, U=U, method="lmi")
+    assert_honest(res, optimum, caught)
+    if np.linalg.cond(np.eye(n) - X @ Y_opt) < 1e6 and optimum > 1e-4 * res.details["cost_h2"]:
+        assert res.cost == pytest.approx(optimum, rel=1e-6)
+        # Lemma 4: at the LMI's (Y, V) the H2 optimum of the augmented plant (37) is its cost
+        assert wp(plant, pattern, X, U, res.Y, res.V) == pytest.approx(res.cost, rel=1e-6)
 
 
 def _observer_theta(plant, pattern, X, rng):
@@ -321,15 +406,19 @@ def test_printed_J_of_46_fails_when_D1tD1_is_not_identity():
 
 
 # ------------------------------------------------------------------------ bad input
-def test_rank_deficient_D1_and_D2_are_refused(double_integrator):
+def test_rank_deficient_D1_and_D2_are_designed(double_integrator):
+    """Singular plants are no longer refused (tests/test_lmi_singular.py for accuracy)."""
     plant, pattern, X, U = double_integrator
     kw = {k: getattr(plant, k) for k in ("A", "B1", "B2", "C1", "D1", "C2", "D2")}
-    bad_d1 = pg.GeneralizedPlant(**{**kw, "D1": np.zeros((2, 1))})
-    with pytest.raises(pg.errors.RankDeficiencyError, match=r"matrix D1 of full column rank"):
-        pg.design(bad_d1, pattern, X=X, U=U, method="lmi")
-    bad_d2 = pg.GeneralizedPlant(**{**kw, "D2": np.zeros((1, 2))})
-    with pytest.raises(pg.errors.RankDeficiencyError, match=r"matrix D2 of full row rank"):
-        pg.design(bad_d2, pattern, X=X, U=U, method="lmi")
+    for bad in ({"D1": np.zeros((2, 1))}, {"D2": np.zeros((1, 2))}):
+        singular = pg.GeneralizedPlant(**{**kw, **bad})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", pg.errors.ConditioningWarning)
+            res = pg.design(singular, pattern, X=X, U=U, method="lmi")
+        tc = pg.transient_cost(singular, pattern, res.controller, X=X)
+        assert tc.admissible and tc.cost == pytest.approx(res.cost, rel=1e-9)
+        # cheaper than with the penalty (D1) or the noise (D2) that was removed
+        assert res.cost <= 2 * np.sqrt(2) * (1 + 1e-9)
 
 
 def test_unstabilizable_plant_is_refused(double_integrator):
@@ -355,16 +444,27 @@ def test_solver_status_is_checked(double_integrator, monkeypatch):
     assert isinstance(info.value, np.linalg.LinAlgError)
 
 
-def test_optimum_on_the_boundary_det_T_is_refused():
-    """γ* = 0 with r > n: the infimum needs det(I − XY) → 0 (Lemma 3) and is not attained."""
+def test_optimum_on_the_boundary_det_T_is_backed_off():
+    """γ* = 0 with r > n: the infimum needs det(I − XY) → 0 (Lemma 3) and is not attained.
+
+    The route used to refuse (VerificationError). Now it backs off (lmi_boundary): the
+    returned controller is verified and costs at most β + δ·s, δ = lmi_backoff.
+    """
     rng = np.random.default_rng(5)
     plant = random_plant(rng, 2, 1, 1, nwp=2, nzp=2)
     pattern = pg.TargetPattern(random_lam(rng, "double-oscillation"))
     sol = pg.solve_regulator(plant, pattern)
     X, U = sol.point(rng.standard_normal(sol.dimension))
     assert pg.design(plant, pattern, X=X, U=U).cost < 1e-12  # Theorem 2 attains 0 without T⁻¹
-    with pytest.raises((pg.VerificationError, pg.errors.SolverError)):
-        pg.design(plant, pattern, X=X, U=U, method="lmi")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", pg.errors.ConditioningWarning)
+        res = pg.design(plant, pattern, X=X, U=U, method="lmi")
+    d = res.details
+    assert d["lmi_backoff"] in lmi_boundary.BACKOFFS
+    assert d["lmi_objective"] == pytest.approx(0.0, abs=1e-9 * d["cost_h2"])
+    assert 0.0 <= res.cost <= d["lmi_objective"] + d["lmi_backoff"] * d["lmi_scale"] * (1 + 1e-6)
+    assert res.cost <= 1e-6 * d["cost_h2"]  # s = max(|β|, 1e-6 γ_LQG) at γ* = 0
+    assert_honest(res, 0.0, caught)
 
 
 def test_result_fields(double_integrator):
@@ -373,7 +473,9 @@ def test_result_fields(double_integrator):
     assert res.controller.state_labels == ["q[0]", "q[1]", "xi[0]"]
     assert res.controller.input_labels == ["y[0]"] and res.controller.output_labels == ["u[0]"]
     assert res.Q is None and res.F is None
-    assert {"lmi_gap", "lmi_objective", "lmi_margin", "cost_h2"} <= set(res.details)
+    keys = {"lmi_gap", "lmi_objective", "lmi_margin", "cost_h2", "lmi_backoff", "lmi_scale"}
+    assert keys <= set(res.details)
+    assert res.details["lmi_backoff"] == 0.0 and res.details["lmi_regularization"] == 0.0
     assert res.cost == pytest.approx(2 * np.sqrt(2), rel=1e-7)
     # Appendix D: with Ỹ = Y the realization's generator gain is Ṽ = Y𝓕 − V of (48)
     ref = pg.design(plant, pattern, X=X, U=U)

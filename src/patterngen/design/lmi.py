@@ -70,7 +70,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -79,7 +79,7 @@ from ..analysis.transient import transient_cost
 from ..errors import ConditioningWarning, MissingDependencyError, SolverError, VerificationError
 from ..regulator import dual_regulator_residual
 from .common import check_types, resolve_xu
-from .lmi_boundary import REGULARIZATIONS, SCALE_FLOOR, back_off, regularized_plant
+from .lmi_boundary import BACKOFFS, FALLBACK_EPS, REGULARIZATIONS, SCALE_FLOOR, back_off, lemma4
 from .lmi_controller import controller_10, phi_46, theta_40
 from .lmi_scaling import h2_preconditioner
 from .lmi_sdp import problem_bases, singular_structure, solve_theorem1
@@ -174,13 +174,18 @@ def design_lmi(
             f"Theorem 1 LMI (45): Clarabel returned no usable point (statuses: "
             f"{run.statuses}); the problem is ill-conditioned or its optimum is not attained"
         )
-    beta, cost_lqg = ref["objective"], ref["scaling"].cost_h2
-    scale = max(abs(beta), SCALE_FLOOR * cost_lqg if cost_lqg else 0.0, np.finfo(float).tiny)
-    if not _near(cands, beta, scale, gap_rtol):
-        if run.split:  # a singular plant: regular problems that approach it (lmi_boundary)
-            cands += _regularized(run, gap_rtol, solver_options)
-        if not _near(cands, beta, scale, gap_rtol):
-            cands += back_off(run, ref, scale, cost_lqg)
+    beta = run.set_reference(ref)
+    # Lemma 4 at the LMI's (Y, V): Φ the H2-optimal controller of (37), by two CAREs
+    # (regularized by ε → 0 for a singular plant); cheap, and more accurate than (46)
+    # where Clarabel's (Q, P, G, H) are off but its (Y, V) are not (module docstring)
+    cands += [lemma4(run, ref, eps) for eps in (REGULARIZATIONS if run.split else (0.0,))]
+    if not _near(cands, beta, run.scale, gap_rtol):
+        cands += back_off(run, ref)  # the margin program (lmi_boundary)
+    if not any(c["cost"] is not None for c in cands):
+        for delta in (0.0, *BACKOFFS):  # a last resort: Lemma 4 (exact if regular)
+            cands.append(lemma4(run, ref, FALLBACK_EPS if run.split else 0.0, delta))
+            if cands[-1]["cost"] is not None:
+                break
     valid = [c for c in cands if c["cost"] is not None]
     if not valid:
         raise VerificationError(
@@ -189,7 +194,7 @@ def design_lmi(
             f"(statuses: {run.statuses})"
         )
     best = min(valid, key=lambda c: c["cost"])  # every verified cost is attained
-    gap = abs(best["cost"] - beta) / scale
+    gap = abs(best["cost"] - beta) / run.scale
     if gap > WARN_RTOL:
         how = f" (backed off by δ = {best['delta']:.0e})" if best["delta"] else ""
         how += f" (regularized by ε = {best['eps']:.0e})" if best["eps"] else ""
@@ -201,7 +206,9 @@ def design_lmi(
             stacklevel=3,
         )
     seconds = time.perf_counter() - t0
-    return _result(plant, pattern, X, U, reg, best, beta, gap, seconds, len(run.statuses))
+    return _result(
+        plant, pattern, X, U, reg, best, beta, gap, seconds, len(run.statuses), run.scale
+    )
 
 
 @dataclass
@@ -220,6 +227,19 @@ class _Run:
         p = self.plant
         self.split = not singular_structure(p.D1, p.D2, p.B2, p.C2).regular  # lmi_sdp
 
+    def set_reference(self, ref) -> float:
+        """Take β from the minimization ``ref``; set the unit s (lmi_boundary)."""
+        self.beta, self.cost_lqg = ref["objective"], ref["scaling"].cost_h2
+        floor = SCALE_FLOOR * self.cost_lqg if self.cost_lqg else 0.0
+        self.scale = max(abs(self.beta), floor, np.finfo(float).tiny)
+        return self.beta
+
+    def sigma(self, ref, delta: float) -> float:
+        """σ = δ s / (γ_LQG − β): the weight of the LQG point in the back-off's convex
+        combination whose cost bound is β + δ s (lmi_boundary)."""
+        span = (self.cost_lqg - self.beta) if self.cost_lqg is not None else np.inf
+        return float(np.clip(delta * self.scale / span, 0.0, 1.0)) if span > 0 else 1.0
+
     def solve(self, scaling, tol, equilibrate, *, kind, delta=0.0, **program):
         """One conic solve in ``scaling``; the candidate it gives, or None (no point)."""
         data = scaling.apply(self.plant, self.X, self.U)
@@ -232,11 +252,63 @@ class _Run:
         if sol["status"] not in USABLE or "Q" not in sol:
             return None
         sol["objective"] = sol["value"] / scaling.cw**2
-        cand = _candidate(self.plant, self.pattern, self.X, self.U, data, scaling, sol)
         credible = sol["margin"] >= -FEAS_ATOL and sol["size"] <= SIZE_MAX
-        cand.update(scaling=scaling, kind=kind, delta=delta, eps=0.0, credible=credible)
-        cand["status"] = sol["status"]
-        return cand
+        out = {"objective": sol["objective"], "cost": None, "reason": "", "sol": sol}
+        out.update(scaling=scaling, kind=kind, delta=delta, eps=0.0, credible=credible)
+        out["status"] = sol["status"]
+        if not sol["lifted"]:
+            out["reason"] = "the split LMI (58) is not strictly satisfied: no gain lifts it"
+            return out
+        d = data
+        try:
+            phi = phi_46(d.A, d.B2, d.C1, d.D1, d.C2, d.X, d.U, *(sol[k] for k in "QPYVGHL"))
+            if phi.cond_T > COND_MAX or phi.cond_R > COND_MAX:
+                raise np.linalg.LinAlgError(
+                    f"cond(T) = {phi.cond_T:.1e}, cond(R) = {phi.cond_R:.1e}"
+                )
+        except np.linalg.LinAlgError as e:
+            out["reason"] = (
+                f"the LMI solution is numerically on the boundary det(I − XY) = 0 or "
+                f"R = P̂ − 𝒫̄ singular ({e})"
+            )
+            return out
+        return self.verify(out, phi, d, scaling, sol["Y"], sol["V"])
+
+    def verify(self, out, phi, d, scaling, Y, V) -> dict:
+        """Θ by (40), the controller (10), undo the scaling, and the independent check.
+
+        (40) holds for any Ỹ; we take Appendix D's Ỹ = Y and, if that realization fails
+        the check, Ỹ = 0. The two are similar (Lemma 4: Ỹ does not change the closed
+        loop) but not equally well scaled: with the large gains of a singular plant the
+        terms ỸB_θ of D_θ2 made ‖A_cl‖ exceed the 1e9 · (stability margin) that
+        transient_cost can resolve (measured: ‖A_cl‖₁ 3e8 against 2e7 for Ỹ = 0).
+        """
+        plant, pattern, Lam = self.plant, self.pattern, self.pattern.Lam
+        Yo, Vo = Y @ scaling.Ts_inv, V / scaling.sy[None, :]  # Ỹ = Y T_s, Ṽ = V S_y
+        dual_res = dual_regulator_residual(plant.A, plant.C2, Lam, Yo, Vo)
+        if not dual_res <= DUAL_RTOL:
+            out["reason"] = (
+                f"(Y, V) violates the dual regulator equation (25) after unscaling "
+                f"(relative residual {dual_res:.1e} > {DUAL_RTOL:.0e})"
+            )
+            return out
+        for Ytilde in (Y, np.zeros_like(Y)):
+            try:
+                theta = theta_40(phi, d.B2, d.C2, Lam, d.X, d.U, Y, V, Ytilde)
+            except np.linalg.LinAlgError as e:
+                out["reason"] = f"S = (I − YX)⁻¹ of (40) does not exist ({e})"
+                return out
+            ctrl = scaling.controller(*controller_10(theta, d.C2, Lam, d.X, d.U), plant.n)
+            tc = transient_cost(plant, pattern, ctrl, X=self.X)  # the independent check
+            out.update(phi=phi, theta=theta, ctrl=ctrl, tc=tc, Y=Yo, V=Vo, dual_res=dual_res)
+            if tc.cost is not None and math.isfinite(tc.cost):
+                out["cost"] = float(tc.cost)
+                return out
+        out["reason"] = (  # inf: a direct term D1 D_K D2 ≠ 0
+            f"the reconstructed controller failed transient_cost ({tc.reason}); "
+            f"cond(I − XY) = {phi.cond_T:.1e}, cond(R) = {phi.cond_R:.1e}"
+        )
+        return out
 
 
 def _near(cands, beta, scale, gap_rtol) -> bool:
@@ -282,42 +354,6 @@ def _two_passes(run):
     return cands
 
 
-def _regularized(run, gap_rtol, solver_options):
-    """Candidates from the regular plants of :func:`regularized_plant`, ε in
-    REGULARIZATIONS, each designed by this route and verified on the singular plant."""
-    out = []
-    for eps in REGULARIZATIONS:
-        reg_plant = regularized_plant(run.plant, eps)
-        try:
-            with warnings.catch_warnings():  # the check below is on the singular plant
-                warnings.simplefilter("ignore", ConditioningWarning)
-                res = design_lmi(
-                    reg_plant, run.pattern, run.X, run.U,
-                    gap_rtol=gap_rtol, solver_options=solver_options,
-                )  # fmt: skip
-        except (SolverError, VerificationError) as e:
-            run.statuses.append(f"regularized ε = {eps:.0e}: {type(e).__name__}")
-            continue
-        run.statuses += ["(regularized)"] * int(res.details["lmi_solves"])
-        tc = transient_cost(run.plant, run.pattern, res.controller, X=run.X)
-        ok = tc.cost is not None and math.isfinite(tc.cost)
-        out.append(
-            {
-                "cost": float(tc.cost) if ok else None,
-                "objective": res.details["lmi_bound"],
-                "reason": "" if ok else f"regularized by ε = {eps:.0e}: {tc.reason}",
-                "kind": "regularized",
-                "delta": res.details["lmi_backoff"],
-                "eps": eps,
-                "credible": False,
-                "status": "regularized",
-                "result": res,
-                "tc": tc,
-            }
-        )
-    return out
-
-
 def _import_cvxpy():
     try:
         import clarabel  # noqa: F401  (the solver cvxpy will call)
@@ -330,45 +366,7 @@ def _import_cvxpy():
     return cvxpy
 
 
-def _candidate(plant, pattern, X, U, d, scaling, sol) -> dict:
-    """Reconstruct (46), (40), (10) in scaled coordinates, undo the scaling, verify."""
-    out = {"objective": sol["objective"], "cost": None, "reason": "", "sol": sol}
-    if not sol["lifted"]:
-        out["reason"] = "the split LMI (58) is not strictly satisfied: no gain lifts it"
-        return out
-    try:
-        phi = phi_46(d.A, d.B2, d.C1, d.D1, d.C2, d.X, d.U, *(sol[k] for k in "QPYVGHL"))
-        if phi.cond_T > COND_MAX or phi.cond_R > COND_MAX:
-            raise np.linalg.LinAlgError(f"cond(T) = {phi.cond_T:.1e}, cond(R) = {phi.cond_R:.1e}")
-        theta = theta_40(phi, d.B2, d.C2, pattern.Lam, d.X, d.U, sol["Y"], sol["V"], sol["Y"])
-    except np.linalg.LinAlgError as e:
-        out["reason"] = (
-            f"the LMI solution is numerically on the boundary det(I − XY) = 0 or R = P̂ − 𝒫̄ "
-            f"singular ({e})"
-        )
-        return out
-    ctrl = scaling.controller(*controller_10(theta, d.C2, pattern.Lam, d.X, d.U), plant.n)
-    Y, V = sol["Y"] @ scaling.Ts_inv, sol["V"] / scaling.sy[None, :]  # Ỹ = Y T_s, Ṽ = V S_y
-    dual_res = dual_regulator_residual(plant.A, plant.C2, pattern.Lam, Y, V)
-    if not dual_res <= DUAL_RTOL:
-        out["reason"] = (
-            f"(Y, V) violates the dual regulator equation (25) after unscaling (relative "
-            f"residual {dual_res:.1e} > {DUAL_RTOL:.0e})"
-        )
-        return out
-    tc = transient_cost(plant, pattern, ctrl, X=X)  # the independent check
-    out.update(phi=phi, theta=theta, ctrl=ctrl, tc=tc, Y=Y, V=V, dual_res=dual_res)
-    if tc.cost is None or not math.isfinite(tc.cost):  # inf: a direct term D1 D_K D2 ≠ 0
-        out["reason"] = (
-            f"the reconstructed controller failed transient_cost ({tc.reason}); "
-            f"cond(I − XY) = {phi.cond_T:.1e}, cond(R) = {phi.cond_R:.1e}"
-        )
-        return out
-    out["cost"] = float(tc.cost)
-    return out
-
-
-def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves) -> DesignResult:
+def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves, run_scale):
     import control
 
     tc = best["tc"]
@@ -379,24 +377,12 @@ def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves) -> Desi
         "lmi_gap": gap,
         "lmi_backoff": best["delta"],
         "lmi_regularization": best["eps"],
+        "lmi_lemma4": float(best["kind"] == "lemma4"),
+        "lmi_scale": run_scale,
         "lmi_bound": best["objective"],
         "lmi_solves": float(solves),
         "lmi_seconds": seconds,
     }
-    if "result" in best:  # designed for regularized_plant, verified on this plant
-        res = best["result"]
-        details = {k: v for k, v in res.details.items() if k != "cost_h2"}
-        return replace(
-            res,
-            plant=plant,
-            cost=float(tc.cost),
-            W=frozen(tc.W),
-            Z=frozen(tc.Z),
-            closed_loop_poles=frozen(poles),
-            Y_cl=frozen(adm.Y_cl),
-            residuals={**res.residuals, **reg, "lmi_gap": gap},
-            details={**details, **common},
-        )
     sol, phi, theta = best["sol"], best["phi"], best["theta"]
     scaling = best["scaling"]
     Ti = scaling.Ts_inv

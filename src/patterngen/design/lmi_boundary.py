@@ -37,17 +37,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..plant import GeneralizedPlant
+from ..errors import RiccatiError
+from ..linalg.riccati import care
+from .lmi_controller import Reconstruction
 from .lmi_scaling import input_weight
 from .lmi_sdp import singular_structure
 
 __all__ = [
     "BACKOFFS",
+    "FALLBACK_EPS",
     "REGULARIZATIONS",
     "SCALE_FLOOR",
     "back_off",
+    "lemma4",
     "polar_direction",
-    "regularized_plant",
 ]
 
 #: The fractions δ tried, in this order, until the controller verifies.
@@ -56,8 +59,14 @@ BACKOFFS = (1e-6, 1e-4, 1e-2)
 SCALE_FLOOR = 1e-6
 #: Clarabel's (tolerance, equilibration) for the margin program.
 SETTINGS = ((1e-9, False), (1e-8, True))
-#: The weights ε of the regularization of a singular plant, in this order.
-REGULARIZATIONS = (1e-6, 1e-4)
+#: The weights ε of the regularization of (37) for a singular plant, all tried.
+REGULARIZATIONS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4)
+#: ε of the last resort (Lemma 4 with back-off) for a singular plant.
+FALLBACK_EPS = 1e-5
+#: Residual accepted from the two CAREs of Lemma 4 (the controller is checked anyway).
+CARE_RTOL = 1e-6
+#: Lemma 4 needs T⁻¹: beyond this cond(I − XY) it backs off first (σ > 0).
+COND_T_MAX = 1e8
 
 
 def polar_direction(T_opt, sigma: float) -> np.ndarray:
@@ -74,23 +83,20 @@ def polar_direction(T_opt, sigma: float) -> np.ndarray:
     return (Uu @ Vt).T
 
 
-def back_off(run, ref, scale, cost_lqg):
+def back_off(run, ref):
     """Solve the margin program for δ in BACKOFFS from the minimization ``ref``.
 
-    ``run`` is the route's :class:`~patterngen.design.lmi._Run` (it solves, logs and
-    verifies), ``scale`` the unit s and ``cost_lqg`` γ_LQG (None if unknown). Returns the
-    candidates made; stops at the first with a verified cost.
+    ``run`` is the route's :class:`~patterngen.design.lmi._Run`: it solves, logs and
+    verifies, and knows the unit s and σ(δ). Returns the candidates made; stops at the
+    first with a verified cost.
     """
     scaling, sol = ref["scaling"], ref["sol"]
     data = scaling.apply(run.plant, run.X, run.U)
-    beta = ref["objective"]
     T_opt = np.eye(run.plant.n) - data.X @ sol["Y"]
-    span = (cost_lqg - beta) if cost_lqg is not None else np.inf
     out = []
     for delta in BACKOFFS:
-        sigma = float(np.clip(delta * scale / span, 0.0, 1.0)) if span > 0 else 1.0
-        Omega = polar_direction(T_opt, sigma)
-        level = (beta + delta * scale) * scaling.cw**2  # in the scaled units of tr(℧)
+        Omega = polar_direction(T_opt, run.sigma(ref, delta))
+        level = (ref["objective"] + delta * run.scale) * scaling.cw**2  # scaled tr(℧)
         for tol, equilibrate in SETTINGS:
             cand = run.solve(
                 scaling, tol, equilibrate, kind="margin", delta=delta, level=level, Omega=Omega
@@ -105,30 +111,46 @@ def back_off(run, ref, scale, cost_lqg):
     return out
 
 
-def regularized_plant(plant: GeneralizedPlant, eps: float) -> GeneralizedPlant:
-    """The plant with the singular directions of D1 and D2 penalized by ε (module docstring).
-
-    Examples
-    --------
-    >>> p = GeneralizedPlant(A=[[-1.0]], B1=[[1.0]], B2=[[1.0]], C1=[[1.0]], D1=[[0.0]],
-    ...                      C2=[[1.0]], D2=[[1.0]])
-    >>> r = regularized_plant(p, 1e-3)
-    >>> r.D1.ravel().tolist(), r.B1.shape, r.D2.shape  # z gains 1e-3·u, w is unchanged
-    ([0.0, 0.001], (1, 1), (1, 1))
+def lemma4(run, ref, eps: float, delta: float = 0.0) -> dict:
+    """The candidate of Lemma 4 at the optimum's (Y, V): Φ the H2-optimal controller of
+    the augmented plant (37), its singular directions penalized by ε (module docstring),
+    mapped to (10) by (40). With ``delta > 0``, at ``(1 − σ)(Y, V)`` (the back-off's σ).
     """
-    A, B1, B2, C1, D1, C2, D2 = plant.matrices
-    sg = singular_structure(D1, D2, B2, C2)
-    n, k1, k2 = plant.n, sg.N1.shape[1], sg.N2.shape[1]
-    w1 = eps * input_weight(D1, C1, B2, A)
-    w2 = eps * input_weight(D2.T, B1.T, C2.T, A.T)
-    return GeneralizedPlant(
-        A=A,
-        B1=np.hstack([B1, np.zeros((n, k2))]),
-        B2=B2,
-        C1=np.vstack([C1, np.zeros((k1, n))]),
-        D1=np.vstack([D1, w1 * sg.N1.T]),  # z ← (z, ε w₁ N1ᵀ u)
-        C2=C2,
-        D2=np.hstack([D2, w2 * sg.N2]),  # y ← y + ε w₂ N2 w'
-        Cp=plant.Cp,
-        Dp=plant.Dp,
-    )
+    scaling, sol = ref["scaling"], ref["sol"]
+    d = scaling.apply(run.plant, run.X, run.U)
+    A, B1, B2, C1, D1, C2, D2, X, U = d.A, d.B1, d.B2, d.C1, d.D1, d.C2, d.D2, d.X, d.U
+    Lam = run.pattern.Lam
+    sigma = run.sigma(ref, delta)
+    Y, V = (1.0 - sigma) * sol["Y"], (1.0 - sigma) * sol["V"]
+    out = {"objective": ref["objective"], "cost": None, "sol": sol, "scaling": scaling}
+    out.update(kind="lemma4", delta=delta, eps=eps, credible=False, status="lemma4")
+    n = A.shape[0]
+    T = np.eye(n) - X @ Y  # (38)
+    try:
+        Ti = np.linalg.inv(T)
+        if np.linalg.cond(T) > COND_T_MAX:
+            raise np.linalg.LinAlgError(f"cond(I − XY) = {np.linalg.cond(T):.1e}")
+        Bo = T @ B1 - X @ V @ D2  # (38)
+        Ca = (C1 @ T - D1 @ U @ Y) @ Ti  # C_o T⁻¹, (38)
+        Aa, C2a = (A - X @ Lam @ Y) @ Ti, C2 @ Ti  # (37) in x_a = T χ_o
+        sg = singular_structure(D1, D2, B2, C2a)
+        w1 = eps * input_weight(D1, Ca, B2, Aa)
+        w2 = eps * input_weight(D2.T, Bo.T, C2a.T, Aa.T)
+        D1r = np.vstack([D1, w1 * sg.N1.T])  # z_s ← (z_s, ε w₁ N1ᵀ u)
+        Car = np.vstack([Ca, np.zeros((sg.N1.shape[1], n))])
+        D2r = np.hstack([D2, w2 * sg.N2])  # y ← y + ε w₂ N2 w'
+        Bor = np.hstack([Bo, np.zeros((n, sg.N2.shape[1]))])
+        kw = {"backend": "scipy", "rtol": CARE_RTOL}
+        lqr = care(Aa, B2, Car.T @ Car, D1r.T @ D1r, Car.T @ D1r, name="Lemma 4, LQR", **kw)
+        kal = care(Aa.T, C2a.T, Bor @ Bor.T, D2r @ D2r.T, Bor @ D2r.T, name="Lemma 4, KF", **kw)
+    except (np.linalg.LinAlgError, RiccatiError, ValueError) as e:
+        out["reason"] = f"Lemma 4 at ε = {eps:.0e}: {e}"
+        return out
+    Fx, Lx = lqr.K, kal.K.T
+    # Φ: x̂' = A_a x̂ + B2 u + L(C2a x̂ − y), u = F x̂, in the state q = −x̂ of Appendix D
+    # (there B_φ = T𝓕 + XV and C_φ = −UYT⁻¹ − 𝒦), so that Ỹ = Y gives (48)'s Ṽ = Y𝓕 − V
+    phi = Reconstruction(
+        Aa + B2 @ Fx + Lx @ C2a, Lx, -Fx, np.zeros((B2.shape[1], C2.shape[0])),
+        Fx, lqr.P, float(np.linalg.cond(T)), float("nan"), float("nan"),
+    )  # fmt: skip
+    return run.verify(out, phi, d, scaling, Y, V)
