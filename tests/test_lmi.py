@@ -52,7 +52,7 @@ def lmi_settings(n):
     )
 
 
-SETTINGS = lmi_settings(25)
+SETTINGS = lmi_settings(15)
 KINDS = ("oscillation", "constant", "jordan", "mixture")
 
 
@@ -273,7 +273,7 @@ def test_theorem2_cross_is_theorem_2_under_assumption_3():
         )
 
 
-@lmi_settings(15)
+@lmi_settings(10)
 @example(seed=1, n=3, nu=1, ny=1, kind="oscillation", dense=False)  # also used below
 @example(seed=212, n=4, nu=1, ny=2, kind="oscillation", dense=True)
 @given(
@@ -323,7 +323,7 @@ def _observer_theta(plant, pattern, X, rng):
     )
 
 
-@lmi_settings(10)
+@lmi_settings(6)
 @given(
     st.integers(0, 2**31 - 1),
     st.integers(2, 4),

@@ -198,7 +198,7 @@ def design_lmi(
     if gap > WARN_RTOL:
         how = f" (backed off by δ = {best['delta']:.0e})" if best["delta"] else ""
         how += f" (regularized by ε = {best['eps']:.0e})" if best["eps"] else ""
-        side = "above" if best["cost"] > beta else "below (the LMI optimum is inaccurate)"
+        side = "above" if best["cost"] > beta else "below (so tr(℧) is no lower bound)"
         warnings.warn(
             f"Theorem 1 LMI: the returned controller's verified cost {best['cost']:.10g} is "
             f"{gap:.1e} (relative) {side} the LMI optimum tr(℧) = {beta:.10g}{how}",
@@ -375,6 +375,7 @@ def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves, run_sca
     common = {
         "lmi_objective": beta,
         "lmi_gap": gap,
+        "lmi_bound_ok": float(best["cost"] >= beta - WARN_RTOL * run_scale),
         "lmi_backoff": best["delta"],
         "lmi_regularization": best["eps"],
         "lmi_lemma4": float(best["kind"] == "lemma4"),

@@ -18,7 +18,11 @@ a controller of cost ≤ tr(℧) ≤ β + δs. Ω is the orthogonal polar factor
 ``T_σ = (1 − σ)T* + σI`` (T* the optimum's T, ``σ = δs / (γ_LQG − β)``): by convexity of
 (45) the σ-combination of the optimal point and the LQG point ((Y, V) = 0, T = I, cost
 γ_LQG) meets the level, and ``He(Ω T_σ) = 2|T_σ| ⪰ 2σ_min(T_σ)I``, so the program is
-strictly feasible whenever T_σ is invertible (all but finitely many σ). δ runs through
+strictly feasible whenever T_σ is invertible (all but finitely many σ). The margin of the ℧ block is
+weighted by level/n_w (``L2 ⪰ t·diag(I, level/n_w I)``): with a uniform margin,
+tr(℧) ≤ level caps t at level/n_w, which for γ* = 0 was 1e-12 in the minimization's
+scaling, below Clarabel's tolerance, and its "optimal" points violated the cones by 5e-9
+(rescaling w instead, so that the level is 1, made B1 600 times larger and t 1e-9). δ runs through
 BACKOFFS; the first δ whose controller passes the independent check ends the search.
 The naive version (no Ω, δ = 1e-6, cart–pendulum) was ill-posed for Clarabel: it
 reported "optimal" margins of −1e-5, i.e. (1 + 1e-6)β was below the solver's own
@@ -96,7 +100,8 @@ def back_off(run, ref):
     out = []
     for delta in BACKOFFS:
         Omega = polar_direction(T_opt, run.sigma(ref, delta))
-        level = (ref["objective"] + delta * run.scale) * scaling.cw**2  # scaled tr(℧)
+        level = max(ref["objective"] + delta * run.scale, delta * run.scale / 2)
+        level *= scaling.cw**2  # in the scaled units of tr(℧)
         for tol, equilibrate in SETTINGS:
             cand = run.solve(
                 scaling, tol, equilibrate, kind="margin", delta=delta, level=level, Omega=Omega

@@ -7,8 +7,9 @@ out; :mod:`~patterngen.design.lmi` decides what a solution is worth. Two program
 
 * ``"min"``: minimize tr(℧) subject to the closed LMIs (45) — the infimum of Theorem 1;
 * ``"margin"`` (:mod:`~patterngen.design.lmi_boundary`): maximize t subject to
-  tr(℧) ≤ c, every LMI of (45) with margin t, and, given a direction Ω,
-  ``He(Ω T) ⪰ 2tI``, which makes σ_min(T) ≥ t (``‖Tx‖ ≥ xᵀΩTx ≥ t`` for unit x).
+  tr(℧) ≤ c, every LMI of (45) with margin t (for the ℧ block: t c/n_w, since
+  tr(℧) ≤ c caps it there), and, given a direction Ω, ``He(Ω T) ⪰ 2tI``, which makes
+  σ_min(T) ≥ t (``‖Tx‖ ≥ xᵀΩTx ≥ t`` for unit x).
 
 Two forms of (45), the same set:
 
@@ -331,7 +332,8 @@ def solve_theorem1(
     else:
         t = cp.Variable(name="t")
         cons = [S + t * np.eye(S.shape[0]) << 0 for S in neg]
-        cons += [S - t * np.eye(S.shape[0]) >> 0 for S in pos]
+        weight = np.concatenate([np.ones(2 * n), np.full(nw, level / nw)])  # ℧: see below
+        cons += [S - t * np.diag(weight) >> 0 for S in pos]
         cons.append(cp.trace(Om) <= level)  # tr(℧) < γ_o of Theorem 1, with γ_o = level
         if Omega is not None:
             OT = Omega @ T
