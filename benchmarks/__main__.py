@@ -62,6 +62,7 @@ def main(argv=None) -> int:
         "Riccati route against the LMI route (n ≤ 40, until it takes over a minute)",
         lambda: _optional("benchmarks.bench_lmi", "table", 40 if not args.quick else 12),
     )
+    step("LMI refusals and gaps", lambda: _optional("benchmarks.bench_lmi_refusals", "table"))
     step(
         "Linear closed-loop simulation against python-control's forced_response",
         lambda: _optional("benchmarks.bench_sim", "table"),

@@ -132,6 +132,54 @@ def run(max_n: int = max(SIZES), seed: int = 0, *, verbose: bool = False) -> lis
     return rows
 
 
+def singular_problem(n: int, seed: int = 0):
+    """:func:`random_problem` made singular: z does not see u₁ (D1's first column is zero)
+    and y₁ is measured without noise (D2's first row is zero)."""
+    plant, pattern, X, U = random_problem(n, seed)
+    D1, D2 = plant.D1.copy(), plant.D2.copy()
+    D1[:, 0] = 0.0
+    D2[0, :] = 0.0
+    kw = {k: getattr(plant, k) for k in ("A", "B1", "B2", "C1", "C2")}
+    return pg.GeneralizedPlant(**kw, D1=D1, D2=D2), pattern, X, U
+
+
+def singular_timing(max_n: int = 24, seed: int = 0, *, verbose: bool = False) -> list[dict]:
+    """Wall time of the LMI route on :func:`singular_problem` for n in SIZES ≤ max_n (one
+    run each, one thread), stopping after the first size over LMI_TIME_LIMIT. The basis
+    of ``design.lmi.AUTO_MAX_N``."""
+    import warnings
+
+    from threadpoolctl import threadpool_limits
+
+    rows = []
+    with threadpool_limits(1):
+        for n in (s for s in SIZES if s <= max_n):
+            plant, pattern, X, U = singular_problem(n, seed)
+            t0 = time.perf_counter()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", pg.errors.ConditioningWarning)
+                try:
+                    res = pg.design(
+                        plant, pattern, X=X, U=U, method="lmi", solver_options=ONE_THREAD
+                    )
+                    row = {"n": n, "lmi_gap": res.details["lmi_gap"], "error": ""}
+                    row["lmi_solves"] = int(res.details["lmi_solves"])
+                except pg.PatterngenError as e:
+                    row = {
+                        "n": n,
+                        "lmi_gap": float("nan"),
+                        "lmi_solves": 0,
+                        "error": type(e).__name__,
+                    }
+            row["lmi_s"] = time.perf_counter() - t0
+            rows.append(row)
+            if verbose:
+                print(row, flush=True)
+            if row["lmi_s"] > LMI_TIME_LIMIT:
+                break
+    return rows
+
+
 def table(max_n: int = max(SIZES)):
     """(rows, markdown table) for ``python -m benchmarks``."""
     rows = run(max_n)
@@ -175,7 +223,11 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max-n", type=int, default=max(SIZES), help="largest plant order")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--singular", action="store_true", help="time singular plants only")
     args = parser.parse_args(argv)
+    if args.singular:
+        singular_timing(args.max_n, args.seed, verbose=True)
+        return
     import clarabel
     import cvxpy
 

@@ -16,7 +16,9 @@ turn) and (X, U) a random solution of (9):
 For every plant the route is run once (one BLAS thread, ``max_threads=1`` for Clarabel).
 A row per class counts the designs returned and the refusals by exception, and gives the
 median and largest ``lmi_gap`` of the returned designs, the number that came with a
-ConditioningWarning and the median and largest wall time. Only the public API is used, so
+ConditioningWarning, that were backed off (``lmi_backoff > 0``), that came from Lemma 4
+(``lmi_lemma4``) and whose verified cost is below the LMI optimum β (``lmi_bound_ok = 0``:
+β is then no lower bound), and the median and largest wall time. Only the public API is used, so
 the same script measures any version of the library (``PYTHONPATH=<other>/src``).
 ``table()`` returns ``(rows, markdown)`` for ``python -m benchmarks``.
 """
@@ -38,6 +40,8 @@ CLASSES = ("normalized", "regular", "singular")
 KINDS = ("oscillation", "constant", "jordan", "mixture")
 PER_CLASS = 30
 ONE_THREAD = {"max_threads": 1}
+#: Details recorded when the library reports them (NaN for versions that do not).
+DETAILS = ("lmi_backoff", "lmi_lemma4", "lmi_bound_ok")
 
 
 def _lam(rng, kind):
@@ -98,8 +102,10 @@ def run_one(cls: str, index: int) -> dict:
         try:
             res = pg.design(plant, pattern, X=X, U=U, method="lmi", solver_options=ONE_THREAD)
             outcome, gap, note = "returned", float(res.details["lmi_gap"]), ""
+            extra = {k: float(res.details.get(k, np.nan)) for k in DETAILS}
         except pg.errors.PatterngenError as e:
             outcome, gap, note = type(e).__name__, float("nan"), str(e)
+            extra = dict.fromkeys(DETAILS, np.nan)
     warned = any(issubclass(w.category, pg.errors.ConditioningWarning) for w in caught)
     return {
         "class": cls,
@@ -110,6 +116,7 @@ def run_one(cls: str, index: int) -> dict:
         "warned": warned,
         "seconds": time.perf_counter() - t0,
         "note": note,
+        **extra,
     }
 
 
@@ -152,6 +159,9 @@ def summarize(rows: list[dict]) -> list[dict]:
                 "gap_median": statistics.median(gaps) if gaps else float("nan"),
                 "gap_max": max(gaps) if gaps else float("nan"),
                 "warned": sum(r["warned"] for r in ok),
+                "backed_off": _count(ok, "lmi_backoff", lambda v: v > 0),
+                "lemma4": _count(ok, "lmi_lemma4", lambda v: v > 0),
+                "not_a_bound": _count(ok, "lmi_bound_ok", lambda v: v == 0),
                 "s_median": statistics.median(secs),
                 "s_max": max(secs),
             }
@@ -159,22 +169,34 @@ def summarize(rows: list[dict]) -> list[dict]:
     return out
 
 
+def _count(rows, key, test):
+    """How many rows pass ``test`` on ``key``; NaN if the library did not report it."""
+    values = [r[key] for r in rows if not np.isnan(r[key])]
+    return sum(bool(test(v)) for v in values) if values else float("nan")
+
+
 def table(per_class: int = PER_CLASS):
     """(rows, markdown table) for ``python -m benchmarks``."""
     summary = summarize(run(per_class))
     lines = [
         "| class | plants | returned | refused (by exception) | median lmi_gap | max lmi_gap "
-        "| with ConditioningWarning | median / max time [s] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| with ConditioningWarning | backed off | Lemma 4 | β not a bound "
+        "| median / max time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in summary:
         refused = ", ".join(f"{k} {v}" for k, v in sorted(s["refused"].items())) or "—"
         lines.append(
             f"| {s['class']} | {s['plants']} | {s['returned']} | {refused} | "
             f"{s['gap_median']:.1e} | {s['gap_max']:.1e} | {s['warned']} | "
+            f"{_n(s['backed_off'])} | {_n(s['lemma4'])} | {_n(s['not_a_bound'])} | "
             f"{s['s_median']:.2f} / {s['s_max']:.2f} |"
         )
     return summary, "\n".join(lines)
+
+
+def _n(value) -> str:
+    return "—" if isinstance(value, float) and np.isnan(value) else str(value)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -193,7 +215,9 @@ def _markdown(summary):
         lines.append(
             f"{s['class']:>10}: {s['returned']}/{s['plants']} returned, refused {s['refused']}, "
             f"lmi_gap median {s['gap_median']:.1e} max {s['gap_max']:.1e}, "
-            f"{s['warned']} warned, time median {s['s_median']:.2f} s max {s['s_max']:.2f} s"
+            f"{s['warned']} warned, backed off {_n(s['backed_off'])}, Lemma 4 "
+            f"{_n(s['lemma4'])}, β not a bound {_n(s['not_a_bound'])}, "
+            f"time median {s['s_median']:.2f} s max {s['s_max']:.2f} s"
         )
     return "\n".join(lines)
 

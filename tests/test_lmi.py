@@ -32,7 +32,7 @@ from hypothesis import strategies as st
 import patterngen as pg
 from conftest import random_lam, random_plant, well_conditioned
 from patterngen.design import lmi as lmi_module
-from patterngen.design import lmi_boundary, lmi_sdp
+from patterngen.design import lmi_boundary, lmi_candidates, lmi_sdp
 from patterngen.design.lmi_controller import controller_10
 from patterngen.linalg import care
 from patterngen.systems import cart_pendulum as cp
@@ -377,7 +377,7 @@ def test_printed_J_of_46_fails_when_D1tD1_is_not_identity():
     from patterngen.design.lmi_controller import Reconstruction, theta_40
 
     plant, pattern, X, U = problem(1, 3, 1, 1, "oscillation", cross=True)
-    cands = lmi_module._two_passes(lmi_module._Run(cvxpy, plant, pattern, X, U, {}))
+    cands = lmi_module._two_passes(lmi_candidates.Run(cvxpy, plant, pattern, X, U, {}))
     best = min(cands, key=lambda c: abs(c["cost"] - c["objective"]))
     sol, phi, scaling = best["sol"], best["phi"], best["scaling"]
     d = scaling.apply(plant, X, U)

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 import patterngen as pg
 from patterngen.design import lmi as lmi_module
-from patterngen.design import lmi_sdp
+from patterngen.design import lmi_candidates, lmi_sdp
 from patterngen.design.lmi_boundary import BACKOFFS, polar_direction
 from patterngen.design.lmi_scaling import h2_preconditioner
 from patterngen.design.lmi_sdp import direct_term_basis, lift, solve_theorem1
@@ -114,7 +114,7 @@ def test_optimal_inaccurate_is_returned_when_it_verifies(monkeypatch):
     """Clarabel's "optimal_inaccurate" is reconstructed and checked, not refused."""
     plant, pattern, X, U = general_problem(1, 3, 1, 1, "oscillation")
     exact = pg.design(plant, pattern, X=X, U=U, method="lmi").cost
-    real = lmi_module.solve_theorem1
+    real = lmi_candidates.solve_theorem1
 
     def inaccurate(*args, **kwargs):
         out = real(*args, **kwargs)
@@ -122,7 +122,7 @@ def test_optimal_inaccurate_is_returned_when_it_verifies(monkeypatch):
             out["status"] = "optimal_inaccurate"
         return out
 
-    monkeypatch.setattr(lmi_module, "solve_theorem1", inaccurate)
+    monkeypatch.setattr(lmi_candidates, "solve_theorem1", inaccurate)
     res = pg.design(plant, pattern, X=X, U=U, method="lmi")
     assert res.cost == pytest.approx(exact, rel=1e-7)
     tc = pg.transient_cost(plant, pattern, res.controller, X=X)
@@ -147,7 +147,7 @@ def test_back_off_points_obey_theorem_1(delta):
     """The margin program at tr(℧) ≤ β + δs: its point is strictly inside (45) (computed
     margin > 0), σ_min(T) ≥ t, and the controller (46) costs ≤ tr(℧) there (Theorem 1)."""
     plant, pattern, X, U = general_problem(1, 3, 1, 1, "oscillation")
-    run = lmi_module._Run(cvxpy, plant, pattern, X, U, {})
+    run = lmi_candidates.Run(cvxpy, plant, pattern, X, U, {})
     ref = lmi_module._reference(lmi_module._two_passes(run))
     run.set_reference(ref)
     scaling = ref["scaling"]
@@ -168,13 +168,13 @@ def test_back_off_points_obey_theorem_1(delta):
 def test_a_controller_that_does_not_verify_is_refused(monkeypatch):
     """If no candidate passes transient_cost the route raises instead of returning."""
     plant, pattern, X, U = general_problem(1, 3, 1, 1, "oscillation")
-    real = lmi_module.transient_cost
+    real = lmi_candidates.transient_cost
 
     def never(*args, **kwargs):
         tc = real(*args, **kwargs)
         return type(tc)(None, "not admissible: (monkeypatched)", tc.admissibility)
 
-    monkeypatch.setattr(lmi_module, "transient_cost", never)
+    monkeypatch.setattr(lmi_candidates, "transient_cost", never)
     with pytest.raises(pg.VerificationError, match=r"monkeypatched"):
         pg.design(plant, pattern, X=X, U=U, method="lmi")
 
@@ -182,12 +182,12 @@ def test_a_controller_that_does_not_verify_is_refused(monkeypatch):
 def test_singular_directions_change_the_form():
     """The route picks the split form exactly for singular plants (lmi_sdp.Singular)."""
     plant, pattern, X, U = general_problem(1, 3, 2, 1, "oscillation")
-    assert not lmi_module._Run(cvxpy, plant, pattern, X, U, {}).split
+    assert not lmi_candidates.Run(cvxpy, plant, pattern, X, U, {}).split
     D1 = plant.D1.copy()
     D1[:, 1] = 0.0
     kw = {k: getattr(plant, k) for k in ("A", "B1", "B2", "C1", "C2", "D2")}
     singular = pg.GeneralizedPlant(**kw, D1=D1)
-    assert lmi_module._Run(cvxpy, singular, pattern, X, U, {}).split
+    assert lmi_candidates.Run(cvxpy, singular, pattern, X, U, {}).split
     s = lmi_sdp.singular_structure(D1, plant.D2, plant.B2, plant.C2)
     assert s.N1.shape == (2, 1) and np.allclose(D1 @ s.N1, 0)
     with warnings.catch_warnings():

@@ -1,5 +1,5 @@
-"""Off the boundary of (45): a strictly feasible point a stated fraction above the optimum,
-and, for singular plants, a regularized problem whose optimum is attained.
+"""Off the boundary of (45): a strictly feasible point a stated fraction above the optimum
+(the back-off), and the controller of Lemma 4 at the LMI's (Y, V).
 
 Ludeke & Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Theorem 1, Lemmas 3 and 4.
 
@@ -18,23 +18,27 @@ a controller of cost ≤ tr(℧) ≤ β + δs. Ω is the orthogonal polar factor
 ``T_σ = (1 − σ)T* + σI`` (T* the optimum's T, ``σ = δs / (γ_LQG − β)``): by convexity of
 (45) the σ-combination of the optimal point and the LQG point ((Y, V) = 0, T = I, cost
 γ_LQG) meets the level, and ``He(Ω T_σ) = 2|T_σ| ⪰ 2σ_min(T_σ)I``, so the program is
-strictly feasible whenever T_σ is invertible (all but finitely many σ). The margin of the ℧ block is
-weighted by level/n_w (``L2 ⪰ t·diag(I, level/n_w I)``): with a uniform margin,
-tr(℧) ≤ level caps t at level/n_w, which for γ* = 0 was 1e-12 in the minimization's
-scaling, below Clarabel's tolerance, and its "optimal" points violated the cones by 5e-9
-(rescaling w instead, so that the level is 1, made B1 600 times larger and t 1e-9). δ runs through
-BACKOFFS; the first δ whose controller passes the independent check ends the search.
-The naive version (no Ω, δ = 1e-6, cart–pendulum) was ill-posed for Clarabel: it
-reported "optimal" margins of −1e-5, i.e. (1 + 1e-6)β was below the solver's own
-accuracy of the infimum; the sequence of δ and the independent check handle that.
+strictly feasible whenever T_σ is invertible (all but finitely many σ). The margin of the
+℧ block is weighted by level/n_w (``L2 ⪰ t·diag(I, level/n_w I)``): tr(℧) ≤ level caps
+a uniform margin at level/n_w, which for γ* = 0 was 1e-12 in the minimization's scaling,
+below Clarabel's tolerance (rescaling w so that the level is 1 instead made B1 600 times
+larger and t 1e-9). δ runs through BACKOFFS; the first δ whose controller passes the
+independent check ends the search. The naive version recorded before (no Ω, one δ = 1e-6,
+cart–pendulum) was ill-posed for Clarabel: "optimal" margins of −1e-5, i.e. (1 + 1e-6)β
+was below the solver's own accuracy of the infimum; the sequence of δ and the independent
+check make that harmless (measured: design/lmi.py).
 
-**Regularization** (singular plants: D1 or D2 rank deficient). The infimum of a singular
-H2 problem is approached by gains that grow without bound. When no point of the singular
-LMI (split form) gives a verified controller near β, :func:`regularized_plant` penalizes
-the singular directions with weight ε: ``z ← (z, ε w₁ N1ᵀu)``, ``y ← y + ε w₂ N2 w'``,
-``w ← (w, w')``, a regular plant whose optimum is attained and whose cost for any
-controller is the singular cost plus the penalty, hence ≥ it; its controllers are
-evaluated on the singular plant by the independent check. ε runs through REGULARIZATIONS.
+**Lemma 4.** With (Y, V) fixed, Problem 2 is the standard H2 problem of the augmented
+plant (37); its optimal Φ (two CAREs with cross terms) mapped by (40) is the best
+controller (10) for that (Y, V), with no R⁻¹ and no solver tolerance in it. :func:`lemma4`
+builds it at the minimization's (Y, V) (measured: where Clarabel's (Q, P, G, H) were off
+by 3.5e-6 its (Y, V) were within 1.4e-9). For a singular plant (37) is singular too; its
+singular directions are penalized with weight ε (``z_s ← (z_s, ε w₁ N1ᵀu)``,
+``y ← y + ε w₂ N2 w'``), a regular problem whose controllers cost, on the singular
+plant, at most their regularized cost; ε runs through REGULARIZATIONS and every
+controller that passes the check is a candidate (smaller ε is closer to the infimum but
+has gains ~1/ε, and beyond ~1e7 transient_cost cannot resolve the closed-loop spectrum).
+With ``delta > 0`` it is taken at ``(1 − σ)(Y, V)`` (cost ≤ β + δs by convexity).
 """
 
 from __future__ import annotations
@@ -78,7 +82,7 @@ def polar_direction(T_opt, sigma: float) -> np.ndarray:
 
     Examples
     --------
-    >>> polar_direction(np.diag([-1.0, 0.0]), 0.5).tolist()  # T_σ = diag(−0.5, 0.5)
+    >>> polar_direction(np.diag([-2.0, 0.0]), 0.5).tolist()  # T_σ = diag(−0.5, 0.5)
     [[-1.0, 0.0], [0.0, 1.0]]
     """
     n = T_opt.shape[0]
@@ -90,7 +94,7 @@ def polar_direction(T_opt, sigma: float) -> np.ndarray:
 def back_off(run, ref):
     """Solve the margin program for δ in BACKOFFS from the minimization ``ref``.
 
-    ``run`` is the route's :class:`~patterngen.design.lmi._Run`: it solves, logs and
+    ``run`` is the route's :class:`~patterngen.design.lmi_candidates.Run`: it solves, logs and
     verifies, and knows the unit s and σ(δ). Returns the candidates made; stops at the
     first with a verified cost.
     """

@@ -103,7 +103,7 @@ def singular_structure(D1, D2, B2, C2) -> Singular:
     Examples
     --------
     >>> s = singular_structure(np.array([[1.0, 0.0]]), np.eye(1), np.eye(2), np.eye(1, 2))
-    >>> s.regular, s.N1.ravel().tolist(), s.Bperp.ravel().tolist()
+    >>> s.regular, np.abs(s.N1).ravel().tolist(), np.abs(s.Bperp).ravel().tolist()
     (False, [0.0, 1.0], [1.0, 0.0])
     """
     r1, r2 = numerical_rank(D1), numerical_rank(D2)
