@@ -4,65 +4,80 @@ Ludeke & Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Theorem 1, Lemma 4, Ap
 
     minimize tr(℧) over (P, Q, Y, V, M, G, H, L, ℧)  subject to (45) and (25).
 
-Unlike Theorem 2 this needs no Assumption 3: cross terms D1ᵀC1 ≠ 0, B1D2ᵀ ≠ 0 and
-non-identity D1ᵀD1, D2D2ᵀ are allowed. Required: (A, B2) stabilizable and (C2, A)
-detectable ("3(ii)"), Assumptions 1–2, D1 of full column rank and D2 of full row rank.
+No Assumption 3: cross terms D1ᵀC1, B1D2ᵀ and any D1ᵀD1, D2D2ᵀ are allowed, and so are
+singular plants (D1 without full column rank, D2 without full row rank). Required:
+(A, B2) stabilizable and (C2, A) detectable ("3(ii)") and Assumptions 1–2; nothing is
+refused for its rank any more.
 
-How the LMIs are solved (the numerical decisions, each measured on the cart–pendulum of
-Section V and on random plants; see ``tests/test_lmi.py`` and ``benchmarks/bench_lmi.py``):
+The numerical decisions, each measured (tests/test_lmi*.py, benchmarks/bench_lmi*.py):
 
-1. **L = 0.** ``D1 L D2 = 0`` with D1 of full column rank and D2 of full row rank forces
-   ``L = 0`` (as in Appendix D), so L is eliminated and the controller (46) is strictly proper.
-2. **(25) by parametrization.** (Y, V) ranges over an orthonormal basis of the solution set
-   of (25) (:func:`~patterngen.solve_dual_regulator`, exact also when spec(A) ∩ spec(Λ) ≠ ∅,
-   SPEC-NOTES §3), less the directions that (45) does not see (:func:`_effective_basis`).
-   Posed as an equality constraint instead, Clarabel failed outright ("NumericalError" at
-   iteration 1) on 6 of 74 small random plants.
-3. **Preconditioning** by a change of coordinates that balances the predicted solution
-   (:mod:`~patterngen.design.lmi_scaling`).
-4. **Strictness.** The optimum is on the boundary of the strict feasible set (Appendix D),
-   so we solve the closed LMIs (same infimum, since the strict set is the interior of the
-   convex closed set) and reconstruct from the interior-point solution, which is strictly
-   inside the cone by about the final barrier parameter. (46) is exact at every strictly
-   feasible point; its conditioning (cond T, cond R) is reported in ``details``. Two
-   alternatives were tried and rejected: a uniform margin ``±εI`` biases tr(℧) by
-   O(ε)·‖dual‖ (1e-7 relative per 1e-8 of ε on random plants) and does not help where it
-   would be needed, and "relax tr(℧) ≤ (1+δ)·opt, then maximize the margin" is itself
-   ill-posed for the solver (Clarabel reported "optimal" margins of −1e-5 for δ = 1e-6 on
-   the cart–pendulum). Where the infimum needs ``det(I − XY) → 0`` (Lemma 3; e.g.
-   γ* = 0 because Λ absorbs every plant mode) no strictly feasible point is near the
-   optimum and we raise :class:`~patterngen.errors.VerificationError`. Nearly degenerate
-   optima fail the same way: at γ* = 1.75e-5 × the LQG cost (a random r = n = 4 draw)
-   Clarabel's objective was 1 % above the verified cost and the design was refused.
-5. **Two passes.** Pass 1 in the predicted scaling, Clarabel at tolerance 1e-9 without its
-   own equilibration (our scaling replaces it; with it, accuracy on plants without
-   Assumption 3 was 10–1000× worse), falling back to 1e-8 with equilibration if the status
-   is not "optimal". Pass 2, unless pass 1 already verifies to 1e-10: rebalanced with pass
-   1's own (Q, P), at 1e-10 (fallback 1e-8 with equilibration). Of the verified candidates
-   within ``gap_rtol`` the one with the lowest verified cost is returned: every verified
-   cost is attained by a controller, so the lowest is the closest to γ*.
-6. **Verification.** The controller is evaluated by the independent
-   :func:`~patterngen.transient_cost`: it must be admissible and its cost γ must agree
-   with the LMI objective, ``lmi_gap = |γ − tr ℧| / tr ℧ ≤ gap_rtol``. ``result.cost`` is
-   the verified γ.
+1. **L.** ``𝐋 = D1 L D2 = 0`` is imposed exactly by a basis of ``{L : D1 L D2 = 0}``
+   (:func:`~patterngen.design.lmi_sdp.direct_term_basis`); it is empty for regular
+   plants (L = 0, Appendix D). For singular ones (46) has ``D_φ = L``, the controller (10)
+   a direct term D_K whose transient ``D1 D_K D2`` is zero (transient_cost would call the
+   cost infinite otherwise; the tests check it).
+2. **Forms** (:mod:`~patterngen.design.lmi_sdp`): (45) as printed for regular plants; for
+   singular ones M and the singular parts of H and G are eliminated (the "split" form):
+   the printed form ended 1e-3 above the infimum with points 1e-3 outside the cones.
+3. **(25) by parametrization**, less the directions (45) does not see (unchanged; as an
+   equality constraint Clarabel failed on 6 of 74 plants).
+4. **Preconditioning** (:mod:`~patterngen.design.lmi_scaling`), for singular plants from
+   the H2 problem regularized by REGULARIZATION.
+5. **Two passes**: pass 1 at 1e-9 without Clarabel's equilibration (fallback 1e-8 with
+   it), pass 2 rebalanced with pass 1's (Q, P) at 1e-10 (fallback 1e-8), unless pass 1
+   verifies to 1e-10. Status "optimal_inaccurate" is reconstructed and checked like
+   "optimal" (the issue's case was refused without a check). β, the LMI optimum, is the
+   lowest objective among the credible minimizations (inside the cones to FEAS_ATOL,
+   entries below SIZE_MAX), preferring status "optimal".
+6. **Candidates** (:class:`~patterngen.design.lmi_candidates.Run`): the controller (46) at
+   every solve, and Lemma 4's at β's (Y, V) (:func:`~patterngen.design.lmi_boundary.lemma4`:
+   exact for regular plants, for singular ones ε-regularized with ε = 1e-8 … 1e-4). Θ by
+   (40) with Ỹ = Y, else Ỹ = 0 (a better scaled realization of the same controller).
+7. **Back-off** (:mod:`~patterngen.design.lmi_boundary`) when no candidate verifies within
+   ``gap_rtol`` of β: the margin program at tr(℧) ≤ β + δs, δ = 1e-6, 1e-4, 1e-2; last,
+   Lemma 4 at (1 − σ)(Y, V). Nothing verified: VerificationError.
+8. **Verification and report.** Every candidate is evaluated by the independent
+   :func:`~patterngen.transient_cost`; the lowest verified cost is returned (it is attained;
+   (46) is kept unless Lemma 4 is lower by PREFER_46 · s) and is ``result.cost``.
+   ``lmi_gap = |γ − β| / s``, ``s = max(|β|, 1e-6 γ_LQG)`` (``lmi_scale``); above 1e-6 a
+   ConditioningWarning gives it. ``lmi_bound_ok = 0`` when γ < β: Clarabel ended above the
+   infimum and β is no lower bound (the warning says so).
 
-**Accuracy**, the relative error of the verified cost (measured; the tests assert less):
+**Refusals and gaps**, ``python -m benchmarks.bench_lmi_refusals`` (30 seeded plants per
+class, n ≤ 6), before (main at 44a9eda, ``PYTHONPATH=<main>/src``) and after this route:
 
-* against Theorem 2 on the cart–pendulum, all six patterns of Table I: ≤ 1.1e-7 (which
-  patterns reach 1e-10 and which stop near 1e-7 depends on rounding in the preconditioner's
-  two CAREs: ≤ 2e-8 when scipy solves them, ≤ 1.1e-7 with SLICOT, ≤ 1e-9 with the sign
-  function);
-* against Theorem 2 on 74 random plants with n ≤ 6 (tests/conftest's generator, draws
-  with γ* ≈ 0 or cond(I − XY) > 1e6 excluded): median 2e-11, 90th percentile 8e-10,
-  worst 4e-8, except one draw with cond 𝒫 ≈ 1e7 whose cost is 1.4e-3 too high. That
-  error is **not detected**: Clarabel reports "optimal" at a point 1e-3 above the
-  optimum, and the controller reconstructed there agrees with that objective;
-* plants without Assumption 3, against the cross-term Riccati optimum of (37) at the
-  LMI's (Y, V): ≤ 1e-9 typically, up to 1e-5 on badly conditioned draws (costs ~1e8);
-* the benchmark's well-conditioned plants, n = 4 … 24: ≤ 3e-10.
+=========== ============================== ========================================
+class       before: returned / refused      after: returned / refused, lmi_gap
+=========== ============================== ========================================
+normalized  29 / 1 VerificationError        30 / 0; median 3e-10, max 5e-7
+regular     29 / 1 VerificationError        30 / 0; median 5e-10, max 4e-4 (γ* = 0)
+singular    0 / 30 RankDeficiencyError      29 / 1 VerificationError; median 1.6e-6,
+                                            max 0.24, 16 warned, 10 with γ < β
+=========== ============================== ========================================
 
-Clarabel's time grows like n⁶ (0.1 s at n = 4, 3 s at 12, 14 s at 16, 160 s at 24, one
-thread; ``benchmarks/bench_lmi.py``). Use Theorem 2 when Assumption 3 holds.
+Both refusals before were r = 4 > n = 2 (γ* = 0, det(I − XY) → 0); both are now backed
+off. The one refusal after: singular with γ* = 0 (r = 4 > n = 3, a noise-free
+measurement), where no candidate's closed loop is resolvable by transient_cost.
+
+**Accuracy** (relative error of the verified cost; the tests assert less):
+
+* against Theorem 2 on the cart–pendulum, all six patterns of Table I: ≤ 1.1e-7;
+* against Theorem 2 (with cross terms where Assumption 3 fails, tests/test_lmi.py's least
+  squares) on random regular plants with n ≤ 5: median 2e-11, worst 4e-8 on
+  well-conditioned draws; a draw with γ_LQG = 5e5 had (46) 3.5e-6 above the optimum with
+  Clarabel reporting 3e-9, and Lemma 4 at the same (Y, V) fixed it (1.4e-9); the earlier
+  undetected 1.4e-3 at cond 𝒫 ≈ 1e7 is the same class of error. At γ* = 0 β is known only
+  to ~1e-8 γ_LQG (absolute; seed 5566 in the tests);
+* singular plants: the LMI optimum β is within 1e-5 of the limit of the regularized
+  optima (ε → 0, Richardson-extrapolated) on 24 of 30 plants; the returned cost is limited
+  by the gains transient_cost can resolve (≲ 1e7, i.e. ε ≳ 1e-7): median gap 1.6e-6.
+
+**Time** (one thread, ``benchmarks/bench_lmi.py``; the machine was shared, load 3 on 2
+cores): regular plants 0.13 s at n = 4, 8.6 s at 12, 42 s at 16, 160 s at 24 (n⁶, 2–4
+conic solves). Singular plants (``bench_lmi.py --singular``, D1 and D2 each rank-deficient
+by one): 1.5 s at n = 8, 6.4 s at 12, 41 s at 16, 208 s at 24, with 4 solves; a back-off
+adds up to 6 solves. Hence AUTO_MAX_N = 12 (worst case ≈ 20 s; n = 16 can exceed a
+minute). Use Theorem 2 when Assumption 3 holds.
 """
 
 from __future__ import annotations
@@ -92,8 +107,11 @@ WARN_RTOL = 1e-6
 #: setting is tried only if the previous one did not end with status "optimal".
 PASS1 = ((1e-9, False), (1e-8, True))
 PASS2 = ((1e-10, False), (1e-8, True))
-#: Largest n for which method="auto" should take this route on singular plants (measured,
-#: module docstring).
+#: A Lemma 4 candidate must beat the best (46) one by this much (in units of s) to be taken.
+PREFER_46 = 1e-9
+#: Largest n for which method="auto" should take this route on singular plants: measured
+#: 6.4 s at n = 12 (4 conic solves, ≤ 10 with a back-off ≈ 20 s) and 41 s at n = 16
+#: (over a minute with a back-off), one thread (module docstring, "Time").
 AUTO_MAX_N = 12
 
 
@@ -110,25 +128,41 @@ def design_lmi(
     """Theorem 1 design; see :func:`patterngen.design` for the parameters.
 
     The result is always verified by :func:`~patterngen.transient_cost` (its
-    ``verification`` is ``"full"`` whatever ``verify`` says). Fields that differ from the
-    Riccati route: ``P`` is 𝒫̄ = Q⁻¹ and ``K`` is H Q⁻¹ of (46) (an upper bound 𝒫̄ ⪰ 𝒫 on
-    the LQR Riccati solution and its gain, Lemma 5); ``Q`` and ``F`` are None;
-    ``Vtilde`` is −D_θ2, the gain from −y into ξ̇ of the returned realization, which at
-    the optimum under Assumption 3 is the generator gain Y𝓕 − V of (48). ``details``
-    holds ``lmi_objective`` (tr ℧), ``lmi_gap``, ``lmi_margin`` (the distance of the
-    returned point inside the LMI cones, in scaled units), ``lmi_solves`` (conic solves
-    made), ``lmi_iterations`` (of the returned one), ``lmi_seconds``, ``cond_T``,
-    ``cond_R`` and, when it could be computed, ``cost_h2`` (the standard H2 optimum).
+    ``verification`` is ``"full"`` whatever ``verify`` says) and ``cost`` is the verified
+    cost of the returned controller. Fields that differ from the Riccati route: ``P`` is
+    𝒫̄ = Q⁻¹ and ``K`` is H Q⁻¹ of (46) (an upper bound 𝒫̄ ⪰ 𝒫 on the LQR Riccati solution
+    and its gain, Lemma 5), or, when ``lmi_lemma4`` is 1, the LQR Riccati solution and gain
+    of the augmented plant (37) used by Lemma 4; ``Q`` and ``F`` are None; ``Vtilde`` is
+    −D_θ2, the gain from −y into ξ̇ of the returned realization, which at the optimum under
+    Assumption 3 is the generator gain Y𝓕 − V of (48). A singular plant's controller may
+    have a direct term ``controller.D`` (with ``D1 D D2 = 0``).
+
+    ``details``: ``lmi_objective`` (β, the LMI optimum tr ℧), ``lmi_gap`` (|γ − β| / s),
+    ``lmi_scale`` (s = max(|β|, 1e-6 γ_LQG)), ``lmi_bound_ok`` (0 if γ < β: then β is no
+    lower bound), ``lmi_backoff`` (the δ of the back-off used, 0 when none),
+    ``lmi_regularization`` (the ε of Lemma 4 for a singular plant, 0 when none),
+    ``lmi_lemma4`` (1 if the controller is Lemma 4's), ``lmi_bound`` (tr ℧ at the point
+    used), ``lmi_margin`` (its distance inside the cones, scaled units), ``lmi_solves``,
+    ``lmi_iterations``, ``lmi_seconds``, ``cond_T``, ``cond_R`` and, for regular plants,
+    ``cost_h2`` (γ_LQG, the standard H2 optimum).
 
     Parameters
     ----------
     gap_rtol : float
-        Largest accepted ``lmi_gap``, the relative disagreement between the verified cost
-        of the reconstructed controller and the LMI objective tr(℧).
+        The route backs off (module docstring, step 7) when no controller of the
+        minimization verifies with (γ − β) / s ≤ gap_rtol. Designs are returned whatever
+        their gap; a ConditioningWarning gives lmi_gap when it exceeds 1e-6 (WARN_RTOL).
     solver_options : dict, optional
         Extra Clarabel settings for every solve, e.g. ``{"max_threads": 1}`` (Clarabel's
         own threads, which threadpoolctl does not limit) or ``{"time_limit": 60.0}``.
         Tolerances given here override those of the two passes.
+
+    Raises
+    ------
+    SolverError
+        If no minimization returned a point.
+    VerificationError
+        If no candidate (module docstring, steps 6–7) passes transient_cost.
 
     Examples
     --------
@@ -177,7 +211,9 @@ def design_lmi(
             f"regularization gave a verified controller; last: {cands[-1]['reason']} "
             f"(statuses: {run.statuses})"
         )
-    best = min(valid, key=lambda c: c["cost"])  # every verified cost is attained
+    # every verified cost is attained, so the lowest is the closest to γ*; (46) is kept
+    # over Lemma 4 unless Lemma 4 is better by more than PREFER_46 · s (rounding)
+    best = min(valid, key=lambda c: c["cost"] + PREFER_46 * run.scale * (c["kind"] == "lemma4"))
     gap = abs(best["cost"] - beta) / run.scale
     if gap > WARN_RTOL:
         how = f" (backed off by δ = {best['delta']:.0e})" if best["delta"] else ""
