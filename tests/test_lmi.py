@@ -162,7 +162,9 @@ def test_cart_pendulum_table_i_matches_theorem_2(name):
 )
 def test_random_plants_match_theorem_2(seed, n, nu, ny, kind, share):
     plant, pattern, X, U = problem(seed, n, nu, ny, kind, share=share)
-    ref = pg.design(plant, pattern, X=X, U=U)
+    with warnings.catch_warnings():  # Theorem 2's own fragility warning: not under test
+        warnings.simplefilter("ignore", pg.errors.ConditioningWarning)
+        ref = pg.design(plant, pattern, X=X, U=U)
     assume(well_conditioned(ref, margin=0.05) and riccati_conditioning(plant) < COND_MAX)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", pg.errors.ConditioningWarning)
