@@ -25,7 +25,12 @@ error ``(𝒦₀, A + 𝓕₀C2)``, and choose
 * ``c_w`` making the predicted cost 1.
 
 After a first solve the same construction is repeated with the LMI's own ``Q`` and ``P``
-(:meth:`LmiScaling.rebalanced`). When the H2 Riccati equations have no stabilizing
+(:meth:`LmiScaling.rebalanced`). For a singular plant (D1ᵀD1 or D2D2ᵀ singular) the two
+CAREs have no solution; we predict from the H2 problem with ``D1ᵀD1 + ε₁I`` and
+``D2D2ᵀ + ε₂I``, ``ε = REGULARIZATION · input_weight²``, an upper bound on the singular
+problem (``cost_h2`` is then that bound and ``regularized`` is True). Measured on 30
+random singular plants (n ≤ 5): REGULARIZATION = 1e-4, 1e-6 and 1e-8 refused the same one
+and returned similar gaps; 1e-6 is kept. When the H2 Riccati equations have no stabilizing
 solution (e.g. an invariant zero on the imaginary axis), we fall back to a diagonal
 balancing of A and unit channel scalings.
 """
