@@ -18,7 +18,8 @@ The numerical decisions, each measured (tests/test_lmi*.py, benchmarks/bench_lmi
    cost infinite otherwise; the tests check it).
 2. **Forms** (:mod:`~patterngen.design.lmi_sdp`): (45) as printed for regular plants; for
    singular ones M and the singular parts of H and G are eliminated (the "split" form):
-   the printed form ended 1e-3 above the infimum with points 1e-3 outside the cones.
+   with the printed form Clarabel's points were up to 5e-3 outside the cones and its
+   objective 8e-4 above the infimum (lmi_sdp).
 3. **(25) by parametrization**, less the directions (45) does not see (unchanged; as an
    equality constraint Clarabel failed on 6 of 74 plants).
 4. **Preconditioning** (:mod:`~patterngen.design.lmi_scaling`), for singular plants from
@@ -69,7 +70,7 @@ measurement), where no candidate's closed loop is resolvable by transient_cost.
   undetected 1.4e-3 at cond 𝒫 ≈ 1e7 is the same class of error. At γ* = 0 β is known only
   to ~1e-8 γ_LQG (absolute; seed 5566 in the tests);
 * singular plants: the LMI optimum β is within 1e-5 of the limit of the regularized
-  optima (ε → 0, Richardson-extrapolated) on 24 of 30 plants; the returned cost is limited
+  optima (ε → 0, Richardson-extrapolated) on 23 of 30 plants; the returned cost is limited
   by the gains transient_cost can resolve (≲ 1e7, i.e. ε ≳ 1e-7): median gap 1.6e-6.
 
 **Time** (one thread, ``benchmarks/bench_lmi.py``; the machine was shared, load 3 on 2

@@ -23,9 +23,12 @@ Two forms of (45), the same set:
   filtering). We eliminate them (Finsler's lemma): the first inequality of (58) is
   required on ker (B2N1)ᵀ only, the second on ker N2ᵀC2 only. After the solve they are
   put back as ``H_s = −ρ₁/2 (B2N1)ᵀ`` and ``G_s = −ρ₂/2 C2ᵀN2`` with ρ from :func:`lift`.
-  Measured on 30 random singular plants: the full form ended 1e-3 above the infimum with
-  points outside the cone by 1e-3 (Clarabel's tolerances are relative to the diverging
-  iterates); the split form is within 1e-5 of it on 24 of them.
+  Measured: on 8 random singular plants the full form's verified costs and objectives
+  disagreed by up to 4e-3, its points were up to 5e-3 outside the cones (Clarabel's
+  tolerances are relative to the diverging iterates) and, on the one checked against the
+  regularized optima, its objective was 8e-4 above the infimum; the split form's objective
+  is within 1e-5 of that limit on 23 of 30 plants (5e-5 … 5e-3 on five, no usable point
+  on two).
 
 The free variables are parametrized exactly, so that every equality holds by construction:
 (Y, V) by an orthonormal basis of the solution set of (25) (:func:`effective_basis`) and L
