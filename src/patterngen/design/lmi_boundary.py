@@ -61,8 +61,11 @@ __all__ = [
     "polar_direction",
 ]
 
-#: The fractions δ tried, in this order, until the controller verifies.
-BACKOFFS = (1e-6, 1e-4, 1e-2)
+#: The fractions δ tried, in this order, until the controller verifies. δ = 1 (a level of
+#: 2β, or 1e-6 γ_LQG at γ* = 0) was needed once: at γ* = 0 (r = 4 > n = 2, seed 4988 in
+#: tests/test_lmi.py) every point below it had gains ~1e12 that transient_cost could not
+#: resolve.
+BACKOFFS = (1e-6, 1e-4, 1e-2, 1.0)
 #: The unit s of the back-off is max(|β|, SCALE_FLOOR · γ_LQG).
 SCALE_FLOOR = 1e-6
 #: Clarabel's (tolerance, equilibration) for the margin program.

@@ -70,7 +70,8 @@ class Run:
     def solve(self, scaling, tol, equilibrate, *, kind, delta=0.0, **program):
         """One conic solve in ``scaling``; the candidate it gives, or None (no point)."""
         data = scaling.apply(self.plant, self.X, self.U)
-        bases = problem_bases(data, self.pattern, self.split)
+        Yb, Vb, Lb = problem_bases(data, self.pattern, self.split)
+        bases = (*scaling.whitened(Yb, Vb, self.X, self.U), Lb)  # lmi_scaling
         sol = solve_theorem1(
             self.cp, data, self.pattern, tol, equilibrate, self.extra,
             split=self.split, bases=bases, **program,

@@ -49,6 +49,8 @@ __all__ = ["LmiScaling", "ScaledData", "h2_preconditioner", "input_weight"]
 
 #: Eigenvalues of the predicted Q and P are floored at this fraction of the largest.
 EIG_FLOOR = 1e-12
+#: :meth:`LmiScaling.whitened` floors the curvatures of ϱ at this fraction of the largest.
+WHITEN_FLOOR = 1e-3
 #: Singular plants: the prediction solves the H2 problem with D1ᵀD1 (D2D2ᵀ) + ε I.
 REGULARIZATION = 1e-6
 
@@ -89,6 +91,9 @@ class LmiScaling:
         singular plant that of the regularized problem, an upper bound on ϱ(0, 0).
     regularized : bool
         Whether D1ᵀD1 or D2D2ᵀ was regularized (a singular plant, REGULARIZATION).
+    rho : tuple of ndarray or None
+        ``(𝒫, 𝒬, R_u)`` of the prediction (original coordinates), for
+        :meth:`whitened`; None for the diagonal fallback.
     """
 
     Ts: np.ndarray
@@ -101,6 +106,7 @@ class LmiScaling:
     F: np.ndarray | None = None
     cost_h2: float | None = None
     regularized: bool = False
+    rho: tuple | None = None
 
     def apply(self, plant, X, U) -> ScaledData:
         """The scaled problem data."""
@@ -141,7 +147,42 @@ class LmiScaling:
         Po = self.Ts_inv.T @ P @ self.Ts_inv
         cost = max(cost, 1e-6 / self.cw**2)  # γ* ≈ 0 is no scale: keep ≥ 1e-6 of the old one
         new = _build(Qo, Po, self.K, self.F, cost, "lmi", self.cost_h2, self.su, self.sy)
-        return replace(new, regularized=self.regularized)
+        return replace(new, regularized=self.regularized, rho=self.rho)
+
+    def whitened(self, Yb, Vb, X, U):
+        """The basis ``(Yb, Vb)`` (scaled coordinates) of the solutions of (25), changed so
+        that the predicted ϱ(Y, V) has unit curvature in every direction.
+
+        ϱ(Y, V) = tr(𝒫B_oB_oᵀ) + tr(𝒬K_oᵀR_uK_o), B_o = TB1 − XVD2, K_o = 𝒦T + UY
+        (Theorem 2 with cross terms, SPEC-NOTES §7) is, for a regular plant, the exact
+        optimum of (45) at fixed (Y, V) (Appendix D); it is a quadratic in the coordinates
+        c of (Y, V), with Hessian 2GᵀG. Measured (a cross-term plant, n = 5, Λ a Jordan
+        block): eigenvalues 9e-11 … 0.17 in the orthonormal basis, and Clarabel's
+        "optimal" (Y, V) 4e-6 above the optimum; in the whitened basis (c ↦ (GᵀG)^{-½}c,
+        eigenvalues floored at WHITEN_FLOOR of the largest) it is within 1e-9.
+        """
+        m = Yb.shape[0]
+        if self.rho is None or m == 0:
+            return Yb, Vb
+        Pc, Qk, Ru, K, B1, D2 = self.rho
+        Fp, Fq, Rh = _factor(Pc), _factor(Qk), _factor(Ru).T
+        G = np.column_stack(
+            [
+                np.concatenate(
+                    [
+                        (Fp.T @ (-X @ Y @ B1 - X @ V @ D2)).ravel(),  # B_o's linear part
+                        (Rh @ (-K @ X @ Y + U @ Y) @ Fq).ravel(),  # K_o's linear part
+                    ]
+                )
+                for Y, V in (
+                    (Yk @ self.Ts_inv, Vk / self.sy[None, :]) for Yk, Vk in zip(Yb, Vb, strict=True)
+                )
+            ]
+        )
+        w, E = np.linalg.eigh(G.T @ G * self.cw**2)
+        w = np.maximum(w, WHITEN_FLOOR * max(float(w[-1]), np.finfo(float).tiny))
+        Wh = E / np.sqrt(w)[None, :]  # columns: the new directions in old coordinates
+        return np.tensordot(Wh.T, Yb, 1), np.tensordot(Wh.T, Vb, 1)
 
 
 def h2_preconditioner(plant) -> LmiScaling:
@@ -170,7 +211,8 @@ def h2_preconditioner(plant) -> LmiScaling:
     cost = float(np.sum(B1 * (Pc @ B1)) + np.sum((K @ kal.P) * (R1 @ K)))  # LQG optimum
     floor = _psd_floor(Pc)
     scaling = _build(np.linalg.inv(floor), Pc + S0, K, F, cost, "h2", cost)
-    return replace(scaling, regularized=bool(eps1 or eps2))
+    rho = (Pc, kal.P, R1, K, B1, D2)
+    return replace(scaling, regularized=bool(eps1 or eps2), rho=rho)
 
 
 def input_weight(D, C, B, A) -> float:
