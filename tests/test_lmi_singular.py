@@ -15,7 +15,7 @@ Asserted: every returned design is verified (transient_cost, a finite cost, so
 D1 D_K D2 = 0); no competitor beats it by more than the reported lmi_gap; γ*_ε decreases
 with ε and stays above the LMI optimum β (the LMI's lower bound) on the named cases.
 Measured on the 30 singular plants of benchmarks/bench_lmi_refusals.py: 29 returned,
-median lmi_gap 1.6e-6 (see design/lmi.py for the distribution and the refused one).
+median lmi_gap 1.3e-6 (see design/lmi.py for the distribution and the refused one).
 """
 
 from __future__ import annotations

@@ -23,7 +23,10 @@ The numerical decisions, each measured (tests/test_lmi*.py, benchmarks/bench_lmi
 3. **(25) by parametrization**, less the directions (45) does not see (unchanged; as an
    equality constraint Clarabel failed on 6 of 74 plants).
 4. **Preconditioning** (:mod:`~patterngen.design.lmi_scaling`), for singular plants from
-   the H2 problem regularized by REGULARIZATION.
+   the H2 problem regularized by REGULARIZATION; the basis of (25) is whitened by the
+   predicted curvature of ϱ(Y, V) (:meth:`~patterngen.design.lmi_scaling.LmiScaling.whitened`:
+   a cross-term draw had curvatures 9e-11 … 0.17 and Clarabel's "optimal" 4e-6 above γ*,
+   1e-10 after it, with 18 instead of 77 iterations).
 5. **Two passes**: pass 1 at 1e-9 without Clarabel's equilibration (fallback 1e-8 with
    it), pass 2 rebalanced with pass 1's (Q, P) at 1e-10 (fallback 1e-8), unless pass 1
    verifies to 1e-10. Status "optimal_inaccurate" is reconstructed and checked like
@@ -35,8 +38,8 @@ The numerical decisions, each measured (tests/test_lmi*.py, benchmarks/bench_lmi
    exact for regular plants, for singular ones ε-regularized with ε = 1e-8 … 1e-4). Θ by
    (40) with Ỹ = Y, else Ỹ = 0 (a better scaled realization of the same controller).
 7. **Back-off** (:mod:`~patterngen.design.lmi_boundary`) when no candidate verifies within
-   ``gap_rtol`` of β: the margin program at tr(℧) ≤ β + δs, δ = 1e-6, 1e-4, 1e-2; last,
-   Lemma 4 at (1 − σ)(Y, V). Nothing verified: VerificationError.
+   ``gap_rtol`` of β: the margin program at tr(℧) ≤ β + δs, δ = 1e-6, 1e-4, 1e-2, 1;
+   last, Lemma 4 at (1 − σ)(Y, V). Nothing verified: VerificationError.
 8. **Verification and report.** Every candidate is evaluated by the independent
    :func:`~patterngen.transient_cost`; the lowest verified cost is returned (it is attained;
    (46) is kept unless Lemma 4 is lower by PREFER_46 · s) and is ``result.cost``.
@@ -50,15 +53,17 @@ class, n ≤ 6), before (main at 44a9eda, ``PYTHONPATH=<main>/src``) and after t
 =========== ============================== ========================================
 class       before: returned / refused      after: returned / refused, lmi_gap
 =========== ============================== ========================================
-normalized  29 / 1 VerificationError        30 / 0; median 3e-10, max 5e-7
-regular     29 / 1 VerificationError        30 / 0; median 5e-10, max 4e-4 (γ* = 0)
-singular    0 / 30 RankDeficiencyError      29 / 1 VerificationError; median 1.6e-6,
-                                            max 0.24, 16 warned, 10 with γ < β
+normalized  29 / 1 VerificationError        30 / 0; median 3e-10, max 1.3e-3 (γ* = 0)
+regular     29 / 1 VerificationError        30 / 0; median 7e-10, max 1.5e-4 (γ* = 0)
+singular    0 / 30 RankDeficiencyError      29 / 1 VerificationError; median 1.3e-6,
+                                            max 0.22, 15 warned, 10 with γ < β
 =========== ============================== ========================================
 
 Both refusals before were r = 4 > n = 2 (γ* = 0, det(I − XY) → 0); both are now backed
-off. The one refusal after: singular with γ* = 0 (r = 4 > n = 3, a noise-free
-measurement), where no candidate's closed loop is resolvable by transient_cost.
+off (at γ* = 0 the unit s is 1e-6 γ_LQG and β is known to ~1e-9 γ_LQG, so gaps of
+1e-4 … 1e-3 there are at the solver's resolution). After: 1, 1 and 4 designs backed off,
+0, 3 and 23 from Lemma 4. The one refusal after: singular with γ* = 0 (r = 4 > n = 3, a
+noise-free measurement), where no candidate's closed loop is resolvable by transient_cost.
 
 **Accuracy** (relative error of the verified cost; the tests assert less):
 
@@ -73,12 +78,13 @@ measurement), where no candidate's closed loop is resolvable by transient_cost.
   optima (ε → 0, Richardson-extrapolated) on 23 of 30 plants; the returned cost is limited
   by the gains transient_cost can resolve (≲ 1e7, i.e. ε ≳ 1e-7): median gap 1.6e-6.
 
-**Time** (one thread, ``benchmarks/bench_lmi.py``; the machine was shared, load 3 on 2
-cores): regular plants 0.13 s at n = 4, 8.6 s at 12, 42 s at 16, 160 s at 24 (n⁶, 2–4
-conic solves). Singular plants (``bench_lmi.py --singular``, D1 and D2 each rank-deficient
-by one): 1.5 s at n = 8, 6.4 s at 12, 41 s at 16, 208 s at 24, with 4 solves; a back-off
-adds up to 6 solves. Hence AUTO_MAX_N = 12 (worst case ≈ 20 s; n = 16 can exceed a
-minute). Use Theorem 2 when Assumption 3 holds.
+**Time** (one thread, ``benchmarks/bench_lmi.py``; the machine was shared by other jobs,
+load average 3 to 8 on 2 cores, so these are upper bounds): regular plants 0.2 s at
+n = 4, 8.6 … 14 s at 12, 42 … 50 s at 16, 160 s at 24 (n⁶, 2–4 conic solves). Singular
+plants (``bench_lmi.py --singular``, D1 and D2 each rank-deficient by one): 1.5 … 2.0 s at
+n = 8, 6.4 … 8.8 s at 12, 32 … 41 s at 16, 208 s at 24, with 3–4 solves; a back-off adds
+up to 8. Hence AUTO_MAX_N = 12 (worst case ≈ 25 s; n = 16 can exceed a minute). Use
+Theorem 2 when Assumption 3 holds.
 """
 
 from __future__ import annotations
@@ -111,8 +117,8 @@ PASS2 = ((1e-10, False), (1e-8, True))
 #: A Lemma 4 candidate must beat the best (46) one by this much (in units of s) to be taken.
 PREFER_46 = 1e-9
 #: Largest n for which method="auto" should take this route on singular plants: measured
-#: 6.4 s at n = 12 (4 conic solves, ≤ 10 with a back-off ≈ 20 s) and 41 s at n = 16
-#: (over a minute with a back-off), one thread (module docstring, "Time").
+#: 6.4 … 8.8 s at n = 12 (4 conic solves; ≤ 12 with a back-off, ≈ 25 s) and 32 … 41 s at
+#: n = 16 (over a minute with a back-off), one thread (module docstring, "Time").
 AUTO_MAX_N = 12
 
 
