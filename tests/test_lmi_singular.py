@@ -232,7 +232,8 @@ def test_direct_term_is_used_and_harmless():
     assert np.isfinite(res.cost)
 
 
-def test_known_refusal():
+@pytest.mark.filterwarnings('ignore:Input "a" has an eigenvalue pair:RuntimeWarning')  # scipy,
+def test_known_refusal():  # on candidates whose closed loop is not resolvable
     """A singular plant with γ* = 0 (r = 4 > n = 2 and a noise-free measurement): neither
     the LMI's points nor Lemma 4 nor the back-off give a controller that transient_cost
     can verify; the route refuses with VerificationError rather than return it."""
