@@ -5,8 +5,9 @@ exact reference. The independent references here:
 
 * the regularized problems: z ← (z, ε w₁ u), y ← y + ε w₂ w' on *all* channels (not the
   route's choice of the singular ones), a regular plant whose optimum γ*_ε (Theorem 2 with
-  cross terms, tests/test_lmi.py's least squares) decreases to γ* as ε → 0 and bounds it
-  from above, since any controller costs at least as much on the regularized plant;
+  cross terms: the least squares of tests/test_lmi_references.py) decreases to γ* as
+  ε → 0 and bounds it from above, since any controller costs at least as much on the
+  regularized plant;
 * their optimal controllers (the H2 controller of (37) at their (Y, V), by scipy's CARE),
   and random observer-based controllers of the form (10) with a random direct term
   D_K ∈ {D1 D_K D2 = 0}, all evaluated on the singular plant by transient_cost.
@@ -33,7 +34,7 @@ import patterngen as pg
 from conftest import random_lam
 from patterngen.design.lmi_controller import controller_10, theta_40
 from patterngen.design.lmi_sdp import direct_term_basis
-from test_lmi import KINDS, _observer_theta, lmi_settings, theorem2_cross
+from test_lmi_references import KINDS, _observer_theta, lmi_settings, theorem2_cross
 
 pytest.importorskip("cvxpy")
 pytest.importorskip("clarabel")

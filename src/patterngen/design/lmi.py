@@ -68,8 +68,8 @@ noise-free measurement), where no candidate's closed loop is resolvable by trans
 **Accuracy** (relative error of the verified cost; the tests assert less):
 
 * against Theorem 2 on the cart–pendulum, all six patterns of Table I: ≤ 1.1e-7;
-* against Theorem 2 (with cross terms where Assumption 3 fails, tests/test_lmi.py's least
-  squares) on random regular plants with n ≤ 5: median 2e-11, worst 4e-8 on
+* against Theorem 2 (with cross terms where Assumption 3 fails: the least squares of
+  tests/test_lmi_references.py) on random regular plants with n ≤ 5: median 2e-11, worst 4e-8 on
   well-conditioned draws; a draw with γ_LQG = 5e5 had (46) 3.5e-6 above the optimum with
   Clarabel reporting 3e-9, and Lemma 4 at the same (Y, V) fixed it (1.4e-9); the earlier
   undetected 1.4e-3 at cond 𝒫 ≈ 1e7 is the same class of error. At γ* = 0 β is known only
