@@ -102,7 +102,8 @@ class OrthogonalityError(AssumptionError):
 
 
 class RankDeficiencyError(AssumptionError):
-    """A matrix the theory needs of full rank is rank deficient (D1 or D2 for Theorem 1)."""
+    """A matrix the route needs of full rank is rank deficient: D1 (full column rank) or D2
+    (full row rank) for the Riccati route, which needs a regular plant."""
 
 
 class RegulatorEquationError(AssumptionError):

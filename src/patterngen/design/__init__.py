@@ -14,7 +14,7 @@ from ..normalize import is_regular, require_regular
 from .baselines import baseline
 from .common import check_types
 from .discrete import design_discrete
-from .lmi import design_lmi
+from .lmi import AUTO_MAX_N, design_lmi
 from .memory import check_memory
 from .problem1 import design_problem1
 from .result import DesignResult
@@ -38,8 +38,9 @@ _ROUTES = {
     "state-feedback": design_state_feedback,
 }
 METHODS = ("auto", *_ROUTES)
-#: Largest n for which ``method="auto"`` sends a singular plant to the LMI route.
-AUTO_LMI_MAX_N = 12
+#: Largest n for which ``method="auto"`` sends a singular plant to the LMI route (measured
+#: in :mod:`patterngen.design.lmi`: n = 12 finishes within ~25 s, n = 16 can take minutes).
+AUTO_LMI_MAX_N = AUTO_MAX_N
 #: What each route implements, for messages.
 _THEOREM = {"riccati": "Theorem 2", "lmi": "Theorem 1's LMI", "state-feedback": "Corollary 1"}
 #: The options each route takes.
@@ -113,9 +114,11 @@ def design(
         ``"riccati"``: Theorem 2 for a regular plant (D1 of full column rank, D2 of full
         row rank; Assumption 3(iii)–(iv) is not needed, see
         :mod:`patterngen.design.riccati`), strict: a singular plant raises
-        RankDeficiencyError. ``"lmi"``: Theorem 1 (needs the ``lmi`` extra, cvxpy and
-        clarabel; its time grows like n⁶); see :func:`patterngen.design.lmi.design_lmi`
-        for its fields and accuracy.
+        RankDeficiencyError. ``"lmi"``: Theorem 1 for any plant, singular ones included
+        (needs the ``lmi`` extra, cvxpy and clarabel; its time grows like n⁶); at the
+        boundary of (45) it backs off to a verified strictly feasible point instead of
+        refusing; see :func:`patterngen.design.lmi.design_lmi` for its fields
+        (``lmi_gap``, ``lmi_backoff``, ``lmi_bound_ok``) and accuracy.
         ``"state-feedback"``: Corollary 1, y = x (the plant's C2, D2 are ignored and the
         controller's input is x); see :mod:`patterngen.design.state_feedback`.
     xu : {"min-norm", "optimal"}

@@ -4,70 +4,91 @@ Ludeke & Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Theorem 1, Lemma 4, Ap
 
     minimize tr(℧) over (P, Q, Y, V, M, G, H, L, ℧)  subject to (45) and (25).
 
-Unlike Theorem 2 this needs no Assumption 3: cross terms D1ᵀC1 ≠ 0, B1D2ᵀ ≠ 0 and
-non-identity D1ᵀD1, D2D2ᵀ are allowed. Required: (A, B2) stabilizable and (C2, A)
-detectable ("3(ii)"), Assumptions 1–2, D1 of full column rank and D2 of full row rank.
+No Assumption 3: cross terms D1ᵀC1, B1D2ᵀ and any D1ᵀD1, D2D2ᵀ are allowed, and so are
+singular plants (D1 without full column rank, D2 without full row rank). Required:
+(A, B2) stabilizable and (C2, A) detectable ("3(ii)") and Assumptions 1–2; nothing is
+refused for its rank any more.
 
-How the LMIs are solved (the numerical decisions, each measured on the cart–pendulum of
-Section V and on random plants; see ``tests/test_lmi.py`` and ``benchmarks/bench_lmi.py``):
+The numerical decisions, each measured (tests/test_lmi*.py, benchmarks/bench_lmi*.py):
 
-1. **L = 0.** ``D1 L D2 = 0`` with D1 of full column rank and D2 of full row rank forces
-   ``L = 0`` (as in Appendix D), so L is eliminated and the controller (46) is strictly proper.
-2. **(25) by parametrization.** (Y, V) ranges over an orthonormal basis of the solution set
-   of (25) (:func:`~patterngen.solve_dual_regulator`, exact also when spec(A) ∩ spec(Λ) ≠ ∅,
-   SPEC-NOTES §3), less the directions that (45) does not see (:func:`_effective_basis`).
-   Posed as an equality constraint instead, Clarabel failed outright ("NumericalError" at
-   iteration 1) on 6 of 74 small random plants.
-3. **Preconditioning** by a change of coordinates that balances the predicted solution
-   (:mod:`~patterngen.design.lmi_scaling`).
-4. **Strictness.** The optimum is on the boundary of the strict feasible set (Appendix D),
-   so we solve the closed LMIs (same infimum, since the strict set is the interior of the
-   convex closed set) and reconstruct from the interior-point solution, which is strictly
-   inside the cone by about the final barrier parameter. (46) is exact at every strictly
-   feasible point; its conditioning (cond T, cond R) is reported in ``details``. Two
-   alternatives were tried and rejected: a uniform margin ``±εI`` biases tr(℧) by
-   O(ε)·‖dual‖ (1e-7 relative per 1e-8 of ε on random plants) and does not help where it
-   would be needed, and "relax tr(℧) ≤ (1+δ)·opt, then maximize the margin" is itself
-   ill-posed for the solver (Clarabel reported "optimal" margins of −1e-5 for δ = 1e-6 on
-   the cart–pendulum). Where the infimum needs ``det(I − XY) → 0`` (Lemma 3; e.g.
-   γ* = 0 because Λ absorbs every plant mode) no strictly feasible point is near the
-   optimum and we raise :class:`~patterngen.errors.VerificationError`. Nearly degenerate
-   optima fail the same way: at γ* = 1.75e-5 × the LQG cost (a random r = n = 4 draw)
-   Clarabel's objective was 1 % above the verified cost and the design was refused.
-5. **Two passes.** Pass 1 in the predicted scaling, Clarabel at tolerance 1e-9 without its
-   own equilibration (our scaling replaces it; with it, accuracy on plants without
-   Assumption 3 was 10–1000× worse), falling back to 1e-8 with equilibration if the status
-   is not "optimal". Pass 2, unless pass 1 already verifies to 1e-10: rebalanced with pass
-   1's own (Q, P), at 1e-10 (fallback 1e-8 with equilibration). Of the verified candidates
-   within ``gap_rtol`` the one with the lowest verified cost is returned: every verified
-   cost is attained by a controller, so the lowest is the closest to γ*.
-6. **Verification.** The controller is evaluated by the independent
-   :func:`~patterngen.transient_cost`: it must be admissible and its cost γ must agree
-   with the LMI objective, ``lmi_gap = |γ − tr ℧| / tr ℧ ≤ gap_rtol``. ``result.cost`` is
-   the verified γ.
+1. **L.** ``𝐋 = D1 L D2 = 0`` is imposed exactly by a basis of ``{L : D1 L D2 = 0}``
+   (:func:`~patterngen.design.lmi_sdp.direct_term_basis`); it is empty for regular
+   plants (L = 0, Appendix D). For singular ones (46) has ``D_φ = L``, the controller (10)
+   a direct term D_K whose transient ``D1 D_K D2`` is zero (transient_cost would call the
+   cost infinite otherwise; the tests check it).
+2. **Forms** (:mod:`~patterngen.design.lmi_sdp`): (45) as printed for regular plants; for
+   singular ones M and the singular parts of H and G are eliminated (the "split" form):
+   with the printed form Clarabel's points were up to 5e-3 outside the cones and its
+   objective 8e-4 above the infimum (lmi_sdp).
+3. **(25) by parametrization**, less the directions (45) does not see (unchanged; as an
+   equality constraint Clarabel failed on 6 of 74 plants).
+4. **Preconditioning** (:mod:`~patterngen.design.lmi_scaling`), for singular plants from
+   the H2 problem regularized by REGULARIZATION; the basis of (25) is whitened by the
+   predicted curvature of ϱ(Y, V) (:meth:`~patterngen.design.lmi_scaling.LmiScaling.whitened`:
+   a cross-term draw had curvatures 9e-11 … 0.17 and Clarabel's "optimal" 4e-6 above γ*,
+   1e-10 after it, with 18 instead of 77 iterations).
+5. **Two passes**: pass 1 at 1e-9 without Clarabel's equilibration (fallback 1e-8 with
+   it), pass 2 rebalanced with pass 1's (Q, P) at 1e-10 (fallback 1e-8), unless pass 1
+   verifies to 1e-10. Status "optimal_inaccurate" is reconstructed and checked like
+   "optimal" (the issue's case was refused without a check). β, the LMI optimum, is the
+   lowest objective among the credible minimizations (inside the cones to FEAS_ATOL,
+   entries below SIZE_MAX), preferring status "optimal".
+6. **Candidates** (:class:`~patterngen.design.lmi_candidates.Run`): the controller (46) at
+   every solve, and Lemma 4's at β's (Y, V) (:func:`~patterngen.design.lmi_boundary.lemma4`:
+   exact for regular plants, for singular ones ε-regularized with ε = 1e-8 … 1e-4). Θ by
+   (40) with Ỹ = Y, else Ỹ = 0 (a better scaled realization of the same controller).
+7. **Back-off** (:mod:`~patterngen.design.lmi_boundary`) when no candidate verifies within
+   ``gap_rtol`` of β: the margin program at tr(℧) ≤ β + δs, δ = 1e-6, 1e-4, 1e-2, 1;
+   last, Lemma 4 at (1 − σ)(Y, V). Nothing verified: VerificationError.
+8. **Verification and report.** Every candidate is evaluated by the independent
+   :func:`~patterngen.transient_cost`; the lowest verified cost is returned (it is attained;
+   (46) is kept unless Lemma 4 is lower by PREFER_46 · s) and is ``result.cost``.
+   ``lmi_gap = |γ − β| / s``, ``s = max(|β|, 1e-6 γ_LQG)`` (``lmi_scale``); above 1e-6 a
+   ConditioningWarning gives it. ``lmi_bound_ok = 0`` when γ < β: Clarabel ended above the
+   infimum and β is no lower bound (the warning says so).
 
-**Accuracy**, the relative error of the verified cost (measured; the tests assert less):
+**Refusals and gaps**, ``python -m benchmarks.bench_lmi_refusals`` (30 seeded plants per
+class, n ≤ 6), before (main at 44a9eda, ``PYTHONPATH=<main>/src``) and after this route:
 
-* against Theorem 2 on the cart–pendulum, all six patterns of Table I: ≤ 1.1e-7 (which
-  patterns reach 1e-10 and which stop near 1e-7 depends on rounding in the preconditioner's
-  two CAREs: ≤ 2e-8 when scipy solves them, ≤ 1.1e-7 with SLICOT, ≤ 1e-9 with the sign
-  function);
-* against Theorem 2 on 74 random plants with n ≤ 6 (tests/conftest's generator, draws
-  with γ* ≈ 0 or cond(I − XY) > 1e6 excluded): median 2e-11, 90th percentile 8e-10,
-  worst 4e-8, except one draw with cond 𝒫 ≈ 1e7 whose cost is 1.4e-3 too high. That
-  error is **not detected**: Clarabel reports "optimal" at a point 1e-3 above the
-  optimum, and the controller reconstructed there agrees with that objective;
-* plants without Assumption 3, against the cross-term Riccati optimum of (37) at the
-  LMI's (Y, V): ≤ 1e-9 typically, up to 1e-5 on badly conditioned draws (costs ~1e8);
-* the benchmark's well-conditioned plants, n = 4 … 24: ≤ 3e-10.
+=========== ============================== ========================================
+class       before: returned / refused      after: returned / refused, lmi_gap
+=========== ============================== ========================================
+normalized  29 / 1 VerificationError        30 / 0; median 3e-10, max 1.3e-3 (γ* = 0)
+regular     29 / 1 VerificationError        30 / 0; median 7e-10, max 1.5e-4 (γ* = 0)
+singular    0 / 30 RankDeficiencyError      29 / 1 VerificationError; median 1.3e-6,
+                                            max 0.22, 15 warned, 10 with γ < β
+=========== ============================== ========================================
 
-Clarabel's time grows like n⁶ (0.1 s at n = 4, 3 s at 12, 14 s at 16, 160 s at 24, one
-thread; ``benchmarks/bench_lmi.py``). Use Theorem 2 when Assumption 3 holds.
+Both refusals before were r = 4 > n = 2 (γ* = 0, det(I − XY) → 0); both are now backed
+off (at γ* = 0 the unit s is 1e-6 γ_LQG and β is known to ~1e-9 γ_LQG, so gaps of
+1e-4 … 1e-3 there are at the solver's resolution). After: 1, 1 and 4 designs backed off,
+0, 3 and 23 from Lemma 4. The one refusal after: singular with γ* = 0 (r = 4 > n = 3, a
+noise-free measurement), where no candidate's closed loop is resolvable by transient_cost.
+
+**Accuracy** (relative error of the verified cost; the tests assert less):
+
+* against Theorem 2 on the cart–pendulum, all six patterns of Table I: ≤ 1.1e-7;
+* against Theorem 2 (with cross terms where Assumption 3 fails: the least squares of
+  tests/test_lmi_references.py) on random regular plants with n ≤ 5: median 2e-11, worst 4e-8 on
+  well-conditioned draws; a draw with γ_LQG = 5e5 had (46) 3.5e-6 above the optimum with
+  Clarabel reporting 3e-9, and Lemma 4 at the same (Y, V) fixed it (1.4e-9); the earlier
+  undetected 1.4e-3 at cond 𝒫 ≈ 1e7 is the same class of error. At γ* = 0 β is known only
+  to ~1e-8 γ_LQG (absolute; seed 5566 in the tests);
+* singular plants: the LMI optimum β is within 1e-5 of the limit of the regularized
+  optima (ε → 0, Richardson-extrapolated) on 23 of 30 plants; the returned cost is limited
+  by the gains transient_cost can resolve (≲ 1e7, i.e. ε ≳ 1e-7): median gap 1.6e-6.
+
+**Time** (one thread, ``benchmarks/bench_lmi.py``; the machine was shared by other jobs,
+load average 3 to 8 on 2 cores, so these are upper bounds): regular plants 0.2 s at
+n = 4, 8.6 … 14 s at 12, 42 … 50 s at 16, 160 s at 24 (n⁶, 2–4 conic solves). Singular
+plants (``bench_lmi.py --singular``, D1 and D2 each rank-deficient by one): 1.5 … 2.0 s at
+n = 8, 6.4 … 8.8 s at 12, 32 … 41 s at 16, 208 s at 24, with 3–4 solves; a back-off adds
+up to 8. Hence AUTO_MAX_N = 12 (worst case ≈ 25 s; n = 16 can exceed a minute). Use
+Theorem 2 when Assumption 3 holds.
 """
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 
@@ -75,38 +96,31 @@ import numpy as np
 
 from .._arrays import frozen
 from .._timebase import require_continuous
-from ..analysis.transient import transient_cost
-from ..errors import (
-    MissingDependencyError,
-    RankDeficiencyError,
-    SolverError,
-    VerificationError,
-)
-from ..plant import GeneralizedPlant
-from ..regulator import dual_regulator_residual, solve_dual_regulator
+from ..errors import ConditioningWarning, MissingDependencyError, SolverError, VerificationError
 from .common import check_types, resolve_xu
-from .lmi_controller import controller_10, phi_46, theta_40
+from .lmi_boundary import BACKOFFS, FALLBACK_EPS, REGULARIZATIONS, back_off, lemma4
+from .lmi_candidates import Run
 from .lmi_scaling import h2_preconditioner
 from .result import DesignResult
 
-__all__ = ["design_lmi"]
+__all__ = ["AUTO_MAX_N", "design_lmi"]
 
 #: Skip pass 2 when pass 1 already verifies to |γ − tr ℧| ≤ GAP_TARGET · tr ℧.
 GAP_TARGET = 1e-10
-#: Refuse a design when |γ − tr ℧| > GAP_RTOL · tr ℧ (default of ``gap_rtol``).
-GAP_RTOL = 1e-5
-#: Refuse a reconstruction when T = I − XY or R = P̂ − 𝒫̄ is this ill-conditioned.
-COND_MAX = 1e12
-#: Directions of the solution set of (25) below this relative effect on (45) are dropped.
-EFFECTIVE_RTOL = 1e-9
-#: Largest accepted relative residual of (25) after undoing the scaling.
-DUAL_RTOL = 1e-8
-#: Clarabel's iteration limit.
-MAX_ITER = 400
+#: Back off when no minimization verifies with γ − β ≤ GAP_RTOL · s (``gap_rtol``).
+GAP_RTOL = 1e-6
+#: A ConditioningWarning is issued when the returned design's lmi_gap exceeds this.
+WARN_RTOL = 1e-6
 #: Clarabel's (tolerance, equilibration) for pass 1 and pass 2; within a pass the next
 #: setting is tried only if the previous one did not end with status "optimal".
 PASS1 = ((1e-9, False), (1e-8, True))
 PASS2 = ((1e-10, False), (1e-8, True))
+#: A Lemma 4 candidate must beat the best (46) one by this much (in units of s) to be taken.
+PREFER_46 = 1e-9
+#: Largest n for which method="auto" should take this route on singular plants: measured
+#: 6.4 … 8.8 s at n = 12 (4 conic solves; ≤ 12 with a back-off, ≈ 25 s) and 32 … 41 s at
+#: n = 16 (over a minute with a back-off), one thread (module docstring, "Time").
+AUTO_MAX_N = 12
 
 
 def design_lmi(
@@ -122,25 +136,41 @@ def design_lmi(
     """Theorem 1 design; see :func:`patterngen.design` for the parameters.
 
     The result is always verified by :func:`~patterngen.transient_cost` (its
-    ``verification`` is ``"full"`` whatever ``verify`` says). Fields that differ from the
-    Riccati route: ``P`` is 𝒫̄ = Q⁻¹ and ``K`` is H Q⁻¹ of (46) (an upper bound 𝒫̄ ⪰ 𝒫 on
-    the LQR Riccati solution and its gain, Lemma 5); ``Q`` and ``F`` are None;
-    ``Vtilde`` is −D_θ2, the gain from −y into ξ̇ of the returned realization, which at
-    the optimum under Assumption 3 is the generator gain Y𝓕 − V of (48). ``details``
-    holds ``lmi_objective`` (tr ℧), ``lmi_gap``, ``lmi_margin`` (the distance of the
-    returned point inside the LMI cones, in scaled units), ``lmi_solves`` (conic solves
-    made), ``lmi_iterations`` (of the returned one), ``lmi_seconds``, ``cond_T``,
-    ``cond_R`` and, when it could be computed, ``cost_h2`` (the standard H2 optimum).
+    ``verification`` is ``"full"`` whatever ``verify`` says) and ``cost`` is the verified
+    cost of the returned controller. Fields that differ from the Riccati route: ``P`` is
+    𝒫̄ = Q⁻¹ and ``K`` is H Q⁻¹ of (46) (an upper bound 𝒫̄ ⪰ 𝒫 on the LQR Riccati solution
+    and its gain, Lemma 5), or, when ``lmi_lemma4`` is 1, the LQR Riccati solution and gain
+    of the augmented plant (37) used by Lemma 4; ``Q`` and ``F`` are None; ``Vtilde`` is
+    −D_θ2, the gain from −y into ξ̇ of the returned realization, which at the optimum under
+    Assumption 3 is the generator gain Y𝓕 − V of (48). A singular plant's controller may
+    have a direct term ``controller.D`` (with ``D1 D D2 = 0``).
+
+    ``details``: ``lmi_objective`` (β, the LMI optimum tr ℧), ``lmi_gap`` (|γ − β| / s),
+    ``lmi_scale`` (s = max(|β|, 1e-6 γ_LQG)), ``lmi_bound_ok`` (0 if γ < β: then β is no
+    lower bound), ``lmi_backoff`` (the δ of the back-off used, 0 when none),
+    ``lmi_regularization`` (the ε of Lemma 4 for a singular plant, 0 when none),
+    ``lmi_lemma4`` (1 if the controller is Lemma 4's), ``lmi_bound`` (tr ℧ at the point
+    used), ``lmi_margin`` (its distance inside the cones, scaled units), ``lmi_solves``,
+    ``lmi_iterations``, ``lmi_seconds``, ``cond_T``, ``cond_R`` and, for regular plants,
+    ``cost_h2`` (γ_LQG, the standard H2 optimum).
 
     Parameters
     ----------
     gap_rtol : float
-        Largest accepted ``lmi_gap``, the relative disagreement between the verified cost
-        of the reconstructed controller and the LMI objective tr(℧).
+        The route backs off (module docstring, step 7) when no controller of the
+        minimization verifies with (γ − β) / s ≤ gap_rtol. Designs are returned whatever
+        their gap; a ConditioningWarning gives lmi_gap when it exceeds 1e-6 (WARN_RTOL).
     solver_options : dict, optional
         Extra Clarabel settings for every solve, e.g. ``{"max_threads": 1}`` (Clarabel's
         own threads, which threadpoolctl does not limit) or ``{"time_limit": 60.0}``.
         Tolerances given here override those of the two passes.
+
+    Raises
+    ------
+    SolverError
+        If no minimization returned a point.
+    VerificationError
+        If no candidate (module docstring, steps 6–7) passes transient_cost.
 
     Examples
     --------
@@ -162,63 +192,95 @@ def design_lmi(
     report = plant.assumptions(X)
     report.require("3(ii)")  # (A, B2) stabilizable, (C2, A) detectable
     report.require("2")
-    _require_full_rank(plant)
-
     t0 = time.perf_counter()
-    extra = dict(solver_options or {})
-    cands, statuses = _two_passes(cp, plant, pattern, X, U, extra)
-    valid = [c for c in cands if c["gap"] is not None]
-    within = [c for c in valid if c["gap"] <= gap_rtol]
-    if within:  # every verified cost is attained: the lowest is the closest to γ*
-        best = min(within, key=lambda c: c["cost"])
-    else:
-        best = min(valid, key=lambda c: c["gap"]) if valid else None
+    run = Run(cp, plant, pattern, X, U, dict(solver_options or {}))
+    cands = _two_passes(run)
+    ref = _reference(cands)
+    if ref is None:
+        raise SolverError(
+            f"Theorem 1 LMI (45): Clarabel returned no usable point (statuses: "
+            f"{run.statuses}); the problem is ill-conditioned or its optimum is not attained"
+        )
+    beta = run.set_reference(ref)
+    # Lemma 4 at the LMI's (Y, V): Φ the H2-optimal controller of (37), by two CAREs
+    # (regularized by ε → 0 for a singular plant); cheap, and more accurate than (46)
+    # where Clarabel's (Q, P, G, H) are off but its (Y, V) are not (module docstring)
+    cands += [lemma4(run, ref, eps) for eps in (REGULARIZATIONS if run.split else (0.0,))]
+    if not _near(cands, beta, run.scale, gap_rtol):
+        cands += back_off(run, ref)  # the margin program (lmi_boundary)
+    if not any(c["cost"] is not None for c in cands):
+        for delta in (0.0, *BACKOFFS):  # a last resort: Lemma 4 (exact if regular)
+            cands.append(lemma4(run, ref, FALLBACK_EPS if run.split else 0.0, delta))
+            if cands[-1]["cost"] is not None:
+                break
+    valid = [c for c in cands if c["cost"] is not None]
+    if not valid:
+        raise VerificationError(
+            "Theorem 1 LMI: no solve of (45), no back-off from its boundary and no "
+            f"regularization gave a verified controller; last: {cands[-1]['reason']} "
+            f"(statuses: {run.statuses})"
+        )
+    # every verified cost is attained, so the lowest is the closest to γ*; (46) is kept
+    # over Lemma 4 unless Lemma 4 is better by more than PREFER_46 · s (rounding)
+    best = min(valid, key=lambda c: c["cost"] + PREFER_46 * run.scale * (c["kind"] == "lemma4"))
+    gap = abs(best["cost"] - beta) / run.scale
+    if gap > WARN_RTOL:
+        how = f" (backed off by δ = {best['delta']:.0e})" if best["delta"] else ""
+        how += f" (regularized by ε = {best['eps']:.0e})" if best["eps"] else ""
+        side = "above" if best["cost"] > beta else "below (so tr(℧) is no lower bound)"
+        warnings.warn(
+            f"Theorem 1 LMI: the returned controller's verified cost {best['cost']:.10g} is "
+            f"{gap:.1e} (relative) {side} the LMI optimum tr(℧) = {beta:.10g}{how}",
+            ConditioningWarning,
+            stacklevel=3,
+        )
     seconds = time.perf_counter() - t0
-    if best is None:
-        if "optimal" not in statuses:
-            raise SolverError(
-                f"Theorem 1 LMI (45): Clarabel returned status {statuses[-1]!r} "
-                f"(all attempts: {statuses}); the problem is ill-conditioned or its "
-                "optimum is not attained"
-            )
-        raise VerificationError(
-            f"Theorem 1 LMI: no solve gave a valid controller: {cands[-1]['reason']}"
-        )
-    if not best["gap"] <= gap_rtol:
-        raise VerificationError(
-            f"Theorem 1 LMI: the reconstructed controller's verified cost {best['cost']:.10g} "
-            f"disagrees with the LMI objective tr(℧) = {best['objective']:.10g} (relative "
-            f"{best['gap']:.1e} > {gap_rtol:.0e}); the design was not returned"
-        )
-    return _result(plant, pattern, X, U, reg, best, seconds, len(statuses))
+    return _result(
+        plant, pattern, X, U, reg, best, beta, gap, seconds, len(run.statuses), run.scale
+    )
 
 
-def _two_passes(cp, plant, pattern, X, U, extra=None):
+def _near(cands, beta, scale, gap_rtol) -> bool:
+    """Whether a verified candidate has (γ − β) / s ≤ gap_rtol (no back-off needed)."""
+    return any(c["cost"] is not None and (c["cost"] - beta) / scale <= gap_rtol for c in cands)
+
+
+def _reference(cands):
+    """The minimization whose objective is β: the lowest credible "optimal" one, else the
+    lowest credible one, else the one closest to the cones."""
+    mins = [c for c in cands if c["kind"] == "min"]
+    for pool in (
+        [c for c in mins if c["credible"] and c["status"] == "optimal"],
+        [c for c in mins if c["credible"]],
+    ):
+        if pool:
+            return min(pool, key=lambda c: c["objective"])
+    return max(mins, key=lambda c: c["sol"]["margin"]) if mins else None
+
+
+def _two_passes(run):
     """Pass 1 in the predicted scaling; pass 2 rebalanced from pass 1 (module docstring)."""
-    statuses, cands = [], []
+    cands, last = [], None
 
     def attempts(scaling, settings):
-        sol = {}
+        nonlocal last
         for tol, equilibrate in settings:  # the first "optimal" one ends the pass
-            data = scaling.apply(plant, X, U)
-            new = _solve_theorem1(cp, data, pattern, tol, equilibrate, extra)
-            statuses.append(new["status"])
-            sol = new if "Q" in new or "Q" not in sol else sol
-            if new["status"] == "optimal":
-                new["objective"] = new["value"] / scaling.cw**2
-                cand = _candidate(plant, pattern, X, U, data, scaling, new)
-                cand.update(attempts=len(statuses), scaling=scaling)
+            cand = run.solve(scaling, tol, equilibrate, kind="min")
+            if cand is not None:
                 cands.append(cand)
-                break
-        return sol
+                last = cand
+                if cand["status"] == "optimal":
+                    break
 
-    scaling = h2_preconditioner(plant)
-    sol = attempts(scaling, PASS1)
-    done = bool(cands) and cands[-1]["gap"] is not None and cands[-1]["gap"] <= GAP_TARGET
-    if "Q" in sol and not done:
+    scaling = h2_preconditioner(run.plant)
+    attempts(scaling, PASS1)
+    done = last is not None and last["cost"] is not None and last["status"] == "optimal"
+    done = done and abs(last["cost"] - last["objective"]) <= GAP_TARGET * abs(last["objective"])
+    if last is not None and not done:
+        sol = last["sol"]
         scaling = scaling.rebalanced(sol["Q"], sol["P"], sol["value"] / scaling.cw**2)
         attempts(scaling, PASS2)
-    return cands, statuses
+    return cands
 
 
 def _import_cvxpy():
@@ -233,165 +295,28 @@ def _import_cvxpy():
     return cvxpy
 
 
-def _require_full_rank(plant: GeneralizedPlant) -> None:
-    for name, M, want, what in (
-        ("D1", plant.D1, plant.n_u, "column"),
-        ("D2", plant.D2, plant.n_y, "row"),
-    ):
-        s = np.linalg.svd(M, compute_uv=False)
-        rank = int(np.sum(s > max(M.shape) * np.finfo(float).eps * (s[0] if s.size else 0.0)))
-        if rank < want:
-            raise RankDeficiencyError(
-                f"Theorem 1 needs matrix {name} of full {what} rank {want}, but rank({name}) = "
-                f"{rank}: then D1 L D2 = 0 in (45) does not force L = 0 (a singular H2 "
-                "problem: a control direction unpenalized in z, or a noise-free measurement)",
-                assumption="Theorem 1",
-                matrix=name,
-            )
-
-
-def _solve_theorem1(cp, d, pattern, tol, equilibrate, extra=None) -> dict:
-    """Minimize tr(℧) subject to (45) and (25) in scaled coordinates ``d``."""
-    A, B1, B2, C1, D1, C2, D2, X, U = d.A, d.B1, d.B2, d.C1, d.D1, d.C2, d.D2, d.X, d.U
-    n, nu, ny, nw, nz, r = (
-        A.shape[0],
-        B2.shape[1],
-        C2.shape[0],
-        B1.shape[1],
-        C1.shape[0],
-        X.shape[1],
-    )
-    Yb, Vb = _effective_basis(_plant_of(d), pattern, d.F, X, U)
-    m = Yb.shape[0]
-    if m:
-        c = cp.Variable(m, name="c")  # (Y, V) = Σ c_k (Y_k, V_k) solves (25)
-        Y = cp.reshape(Yb.reshape(m, -1).T @ c, (r, n), order="C")
-        V = cp.reshape(Vb.reshape(m, -1).T @ c, (r, ny), order="C")
-    else:
-        Y, V = np.zeros((r, n)), np.zeros((r, ny))
-    Q = cp.Variable((n, n), symmetric=True, name="Q")
-    P = cp.Variable((n, n), symmetric=True, name="P")
-    M = cp.Variable((n, n), name="M")
-    G = cp.Variable((n, ny), name="G")
-    H = cp.Variable((nu, n), name="H")
-    Om = cp.Variable((nw, nw), symmetric=True, name="Om")
-    T = np.eye(n) - X @ Y  # T := I − XY
-    N = -X @ V  # N := B2 L − X V with L = 0
-    E = -U @ Y  # E := L C2 − U Y with L = 0
-    bM = cp.bmat([[A @ Q + B2 @ H, A @ T + B2 @ E], [M, P @ A + G @ C2]])  # (45)
-    bG = cp.vstack([T @ B1 + N @ D2, P @ B1 + G @ D2])  # (45)
-    bH = cp.hstack([C1 @ Q + D1 @ H, C1 @ T + D1 @ E])  # (45)
-    bP = cp.bmat([[Q, T], [T.T, P]])  # (45)
-    L1 = cp.bmat([[bM + bM.T, bH.T], [bH, -np.eye(nz)]])
-    L2 = cp.bmat([[bP, bG], [bG.T, Om]])
-    L1, L2 = (L1 + L1.T) / 2, (L2 + L2.T) / 2
-    prob = cp.Problem(cp.Minimize(cp.trace(Om)), [L1 << 0, L2 >> 0])  # (45), closed
-    opts = dict(tol_feas=tol, tol_gap_abs=tol, tol_gap_rel=tol, max_iter=MAX_ITER)
-    opts["equilibrate_enable"] = equilibrate
-    opts.update(extra or {})
-    try:
-        with warnings.catch_warnings():  # the status is checked below
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver="CLARABEL", **opts)
-    except cp.error.SolverError:
-        return {"status": "solver_error"}
-    except TypeError as e:  # cvxpy's message for an unknown Clarabel setting
-        raise ValueError(f"solver_options: {e}") from e
-    if Q.value is None or P.value is None or prob.value is None:
-        return {"status": str(prob.status)}
-    e1 = np.linalg.eigvalsh(L1.value)
-    e2 = np.linalg.eigvalsh(L2.value)
-    return {
-        "status": str(prob.status),
-        "value": float(prob.value),
-        "Q": (Q.value + Q.value.T) / 2,
-        "P": (P.value + P.value.T) / 2,
-        "Y": np.asarray(Y.value if m else Y).reshape(r, n),
-        "V": np.asarray(V.value if m else V).reshape(r, ny),
-        "G": G.value,
-        "H": H.value,
-        "L": np.zeros((nu, ny)),
-        "margin": float(min(-e1[-1], e2[0])),
-        "iterations": int(prob.solver_stats.num_iters or 0),
-    }
-
-
-def _effective_basis(plant, pattern, F, X, U):
-    """An orthonormal basis of the solutions of (25) that matter to (45).
-
-    (45) sees (Y, V) only through XY, UY and XV. Solutions of (25) with XY = UY = XV = 0
-    (e.g. the rows of Y for a zero column of X and U, as in Table I's patterns (i)–(iii))
-    are free: an interior-point solver lets them drift (to 1e6 on the cart–pendulum), and
-    with them S = (I − YX)⁻¹ of (40) and the controller's gains. We drop them, which puts
-    those components of (Y, V) at zero, the minimum-norm choice.
-    """
-    sol_set = solve_dual_regulator(plant, pattern, F=F)  # (25), exactly
-    Yb, Vb = sol_set.Y_basis, sol_set.V_basis
-    m = Yb.shape[0]
-    if m == 0:
-        return Yb, Vb
-    seen = np.hstack(
-        [
-            np.einsum("nr,krm->knm", X, Yb).reshape(m, -1),
-            np.einsum("ur,krm->kum", U, Yb).reshape(m, -1),
-            np.einsum("nr,kry->kny", X, Vb).reshape(m, -1),
-        ]
-    )
-    W, s, _ = np.linalg.svd(seen, full_matrices=False)
-    keep = int(np.sum(s > EFFECTIVE_RTOL * (s[0] if s.size else 0.0)))
-    Wk = W[:, :keep]
-    return np.tensordot(Wk.T, Yb, 1), np.tensordot(Wk.T, Vb, 1)
-
-
-def _plant_of(d) -> GeneralizedPlant:
-    return GeneralizedPlant(A=d.A, B1=d.B1, B2=d.B2, C1=d.C1, D1=d.D1, C2=d.C2, D2=d.D2)
-
-
-def _candidate(plant, pattern, X, U, d, scaling, sol) -> dict:
-    """Reconstruct (46), (40), (10) in scaled coordinates, undo the scaling, verify."""
-    out = {"objective": sol["objective"], "gap": None, "cost": None, "reason": "", "sol": sol}
-    try:
-        phi = phi_46(d.A, d.B2, d.C1, d.D1, d.C2, d.X, d.U, *(sol[k] for k in "QPYVGHL"))
-        if phi.cond_T > COND_MAX or phi.cond_R > COND_MAX:
-            raise np.linalg.LinAlgError(f"cond(T) = {phi.cond_T:.1e}, cond(R) = {phi.cond_R:.1e}")
-        theta = theta_40(phi, d.B2, d.C2, pattern.Lam, d.X, d.U, sol["Y"], sol["V"], sol["Y"])
-    except np.linalg.LinAlgError as e:
-        out["reason"] = (
-            f"the LMI solution is numerically on the boundary det(I − XY) = 0 or R = P̂ − 𝒫̄ "
-            f"singular ({e}); the optimum is not attained by a strictly feasible point"
-        )
-        return out
-    ctrl = scaling.controller(*controller_10(theta, d.C2, pattern.Lam, d.X, d.U), plant.n)
-    tc = transient_cost(plant, pattern, ctrl, X=X)
-    out.update(phi=phi, theta=theta, ctrl=ctrl, tc=tc)
-    if tc.cost is None or not math.isfinite(tc.cost):
-        out["reason"] = (
-            f"the reconstructed controller failed transient_cost ({tc.reason}); "
-            f"cond(I − XY) = {phi.cond_T:.1e}, cond(R) = {phi.cond_R:.1e}: if the optimum "
-            "needs det(I − XY) → 0 (Lemma 3, e.g. γ* = 0) no strictly feasible LMI point "
-            "reaches it; use method='riccati' when Assumption 3 holds"
-        )
-        return out
-    floor = 1e-12 * scaling.cost_h2 if scaling.cost_h2 else np.finfo(float).tiny
-    out["cost"] = tc.cost
-    out["gap"] = abs(tc.cost - sol["objective"]) / max(abs(sol["objective"]), floor)
-    return out
-
-
-def _result(plant, pattern, X, U, reg, best, seconds, solves) -> DesignResult:
+def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves, run_scale):
     import control
 
-    sol, phi, theta, tc = best["sol"], best["phi"], best["theta"], best["tc"]
+    tc = best["tc"]
+    adm = tc.admissibility
+    poles = np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
+    common = {
+        "lmi_objective": beta,
+        "lmi_gap": gap,
+        "lmi_bound_ok": float(best["cost"] >= beta - WARN_RTOL * run_scale),
+        "lmi_backoff": best["delta"],
+        "lmi_regularization": best["eps"],
+        "lmi_lemma4": float(best["kind"] == "lemma4"),
+        "lmi_scale": run_scale,
+        "lmi_bound": best["objective"],
+        "lmi_solves": float(solves),
+        "lmi_seconds": seconds,
+    }
+    sol, phi, theta = best["sol"], best["phi"], best["theta"]
     scaling = best["scaling"]
     Ti = scaling.Ts_inv
-    Y = sol["Y"] @ Ti  # Ỹ = Y T_s
-    V = sol["V"] / scaling.sy[None, :]  # Ṽ = V S_y
-    dual_res = dual_regulator_residual(plant.A, plant.C2, pattern.Lam, Y, V)
-    if not dual_res <= DUAL_RTOL:
-        raise VerificationError(
-            f"Theorem 1 LMI: (Y, V) violates the dual regulator equation (25) after "
-            f"unscaling (relative residual {dual_res:.1e} > {DUAL_RTOL:.0e})"
-        )
+    Y, V, dual_res = best["Y"], best["V"], best["dual_res"]
     K = scaling.su[:, None] * phi.K @ Ti  # u = S_u K̃ T_s⁻¹ x
     Pbar = Ti.T @ phi.Pbar @ Ti
     Vtilde = -theta[5] / scaling.sy[None, :]  # −D_θ2, as a gain on y (not ỹ = S_y⁻¹y)
@@ -406,21 +331,16 @@ def _result(plant, pattern, X, U, reg, best, seconds, solves) -> DesignResult:
         states=[f"q[{i}]" for i in range(plant.n)] + [f"xi[{j}]" for j in range(pattern.r)],
         name="pattern_controller_lmi",
     )
-    adm = tc.admissibility
-    poles = np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
     details = {
-        "lmi_objective": best["objective"],
-        "lmi_gap": best["gap"],
+        **common,
         "lmi_margin": sol["margin"],
-        "lmi_solves": float(solves),
         "lmi_iterations": float(sol["iterations"]),
-        "lmi_seconds": seconds,
         "cond_T": phi.cond_T,
         "cond_R": phi.cond_R,
     }
-    if scaling.cost_h2 is not None:
+    if scaling.cost_h2 is not None and not scaling.regularized:
         details["cost_h2"] = scaling.cost_h2
-    residuals = {**reg, "dual_regulator": dual_res, "lmi_gap": best["gap"]}
+    residuals = {**reg, "dual_regulator": dual_res, "lmi_gap": gap}
     return DesignResult(
         plant=plant,
         pattern=pattern,

@@ -25,14 +25,19 @@ error ``(𝒦₀, A + 𝓕₀C2)``, and choose
 * ``c_w`` making the predicted cost 1.
 
 After a first solve the same construction is repeated with the LMI's own ``Q`` and ``P``
-(:meth:`LmiScaling.rebalanced`). When the H2 Riccati equations have no stabilizing
+(:meth:`LmiScaling.rebalanced`). For a singular plant (D1ᵀD1 or D2D2ᵀ singular) the two
+CAREs have no solution; we predict from the H2 problem with ``D1ᵀD1 + ε₁I`` and
+``D2D2ᵀ + ε₂I``, ``ε = REGULARIZATION · input_weight²``, an upper bound on the singular
+problem (``cost_h2`` is then that bound and ``regularized`` is True). Measured on 30
+random singular plants (n ≤ 5): REGULARIZATION = 1e-4, 1e-6 and 1e-8 refused the same one
+and returned similar gaps; 1e-6 is kept. When the H2 Riccati equations have no stabilizing
 solution (e.g. an invariant zero on the imaginary axis), we fall back to a diagonal
 balancing of A and unit channel scalings.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -40,10 +45,14 @@ import scipy.linalg as sla
 from ..errors import RiccatiError
 from ..linalg.riccati import care
 
-__all__ = ["LmiScaling", "ScaledData", "h2_preconditioner"]
+__all__ = ["LmiScaling", "ScaledData", "h2_preconditioner", "input_weight"]
 
 #: Eigenvalues of the predicted Q and P are floored at this fraction of the largest.
 EIG_FLOOR = 1e-12
+#: :meth:`LmiScaling.whitened` floors the curvatures of ϱ at this fraction of the largest.
+WHITEN_FLOOR = 1e-3
+#: Singular plants: the prediction solves the H2 problem with D1ᵀD1 (D2D2ᵀ) + ε I.
+REGULARIZATION = 1e-6
 
 
 @dataclass(frozen=True)
@@ -78,7 +87,13 @@ class LmiScaling:
     K, F : ndarray or None
         The gains (original coordinates) used for S_u and S_y.
     cost_h2 : float or None
-        The standard H2 optimum ϱ(0, 0) when the Riccati equations were solved.
+        The standard H2 optimum ϱ(0, 0) when the Riccati equations were solved; for a
+        singular plant that of the regularized problem, an upper bound on ϱ(0, 0).
+    regularized : bool
+        Whether D1ᵀD1 or D2D2ᵀ was regularized (a singular plant, REGULARIZATION).
+    rho : tuple of ndarray or None
+        ``(𝒫, 𝒬, R_u)`` of the prediction (original coordinates), for
+        :meth:`whitened`; None for the diagonal fallback.
     """
 
     Ts: np.ndarray
@@ -90,6 +105,8 @@ class LmiScaling:
     K: np.ndarray | None = None
     F: np.ndarray | None = None
     cost_h2: float | None = None
+    regularized: bool = False
+    rho: tuple | None = None
 
     def apply(self, plant, X, U) -> ScaledData:
         """The scaled problem data."""
@@ -129,7 +146,43 @@ class LmiScaling:
         Qo = self.Ts @ Q @ self.Ts.T
         Po = self.Ts_inv.T @ P @ self.Ts_inv
         cost = max(cost, 1e-6 / self.cw**2)  # γ* ≈ 0 is no scale: keep ≥ 1e-6 of the old one
-        return _build(Qo, Po, self.K, self.F, cost, "lmi", self.cost_h2)
+        new = _build(Qo, Po, self.K, self.F, cost, "lmi", self.cost_h2, self.su, self.sy)
+        return replace(new, regularized=self.regularized, rho=self.rho)
+
+    def whitened(self, Yb, Vb, X, U):
+        """The basis ``(Yb, Vb)`` (scaled coordinates) of the solutions of (25), changed so
+        that the predicted ϱ(Y, V) has unit curvature in every direction.
+
+        ϱ(Y, V) = tr(𝒫B_oB_oᵀ) + tr(𝒬K_oᵀR_uK_o), B_o = TB1 − XVD2, K_o = 𝒦T + UY
+        (Theorem 2 with cross terms, SPEC-NOTES §7) is, for a regular plant, the exact
+        optimum of (45) at fixed (Y, V) (Appendix D); it is a quadratic in the coordinates
+        c of (Y, V), with Hessian 2GᵀG. Measured (a cross-term plant, n = 5, Λ a Jordan
+        block): eigenvalues 9e-11 … 0.17 in the orthonormal basis, and Clarabel's
+        "optimal" (Y, V) 4e-6 above the optimum; in the whitened basis (c ↦ (GᵀG)^{-½}c,
+        eigenvalues floored at WHITEN_FLOOR of the largest) it is within 1e-9.
+        """
+        m = Yb.shape[0]
+        if self.rho is None or m == 0:
+            return Yb, Vb
+        Pc, Qk, Ru, K, B1, D2 = self.rho
+        Fp, Fq, Rh = _factor(Pc), _factor(Qk), _factor(Ru).T
+        G = np.column_stack(
+            [
+                np.concatenate(
+                    [
+                        (Fp.T @ (-X @ Y @ B1 - X @ V @ D2)).ravel(),  # B_o's linear part
+                        (Rh @ (-K @ X @ Y + U @ Y) @ Fq).ravel(),  # K_o's linear part
+                    ]
+                )
+                for Y, V in (
+                    (Yk @ self.Ts_inv, Vk / self.sy[None, :]) for Yk, Vk in zip(Yb, Vb, strict=True)
+                )
+            ]
+        )
+        w, E = np.linalg.eigh(G.T @ G * self.cw**2)
+        w = np.maximum(w, WHITEN_FLOOR * max(float(w[-1]), np.finfo(float).tiny))
+        Wh = E / np.sqrt(w)[None, :]  # columns: the new directions in old coordinates
+        return np.tensordot(Wh.T, Yb, 1), np.tensordot(Wh.T, Vb, 1)
 
 
 def h2_preconditioner(plant) -> LmiScaling:
@@ -143,7 +196,9 @@ def h2_preconditioner(plant) -> LmiScaling:
     ('h2', 6.0)
     """
     A, B1, B2, C1, D1, C2, D2 = plant.matrices
-    R1, R2 = D1.T @ D1, D2 @ D2.T
+    eps1, eps2 = _regularization(D1, C1, B2, A), _regularization(D2.T, B1.T, C2.T, A.T)
+    R1 = D1.T @ D1 + eps1 * np.eye(plant.n_u)
+    R2 = D2 @ D2.T + eps2 * np.eye(plant.n_y)
     try:
         lqr = care(A, B2, C1.T @ C1, R1, C1.T @ D1, name="H2 preconditioner (LQR)")
         kal = care(A.T, C2.T, B1 @ B1.T, R2, B1 @ D2.T, name="H2 preconditioner (Kalman)")
@@ -155,17 +210,35 @@ def h2_preconditioner(plant) -> LmiScaling:
     Pc = lqr.P
     cost = float(np.sum(B1 * (Pc @ B1)) + np.sum((K @ kal.P) * (R1 @ K)))  # LQG optimum
     floor = _psd_floor(Pc)
-    return _build(np.linalg.inv(floor), Pc + S0, K, F, cost, "h2", cost)
+    scaling = _build(np.linalg.inv(floor), Pc + S0, K, F, cost, "h2", cost)
+    rho = (Pc, kal.P, R1, K, B1, D2)
+    return replace(scaling, regularized=bool(eps1 or eps2), rho=rho)
 
 
-def _build(Q, P, K, F, cost, source, cost_h2) -> LmiScaling:
+def input_weight(D, C, B, A) -> float:
+    """``max(‖D‖, ‖C‖‖B‖/‖A‖)``: the size of an input's effect on an output directly and
+    through the plant in the band of its dynamics, the unit of a regularization weight."""
+    nA = max(float(np.linalg.norm(A, 2)), np.finfo(float).tiny)
+    return max(float(np.linalg.norm(D, 2)), float(np.linalg.norm(C, 2) * np.linalg.norm(B, 2)) / nA)
+
+
+def _regularization(D, C, B, A) -> float:
+    """0 if D has full column rank, else ``REGULARIZATION · input_weight²``."""
+    if np.linalg.matrix_rank(D) == D.shape[1]:
+        return 0.0
+    return REGULARIZATION * input_weight(D, C, B, A) ** 2
+
+
+def _build(Q, P, K, F, cost, source, cost_h2, su=None, sy=None) -> LmiScaling:
     Lq, Lp = _factor(Q), _factor(P)
     W, sv, _ = np.linalg.svd(Lq.T @ Lp)
     sv = np.maximum(sv, np.finfo(float).tiny)
     Ts = Lq @ W / np.sqrt(sv)[None, :]  # T_s⁻¹ Q T_s⁻ᵀ = T_sᵀ P T_s = diag(sv)
     Ti = np.linalg.inv(Ts)
-    su = _unit(np.linalg.norm(K @ Ts, axis=1))
-    sy = 1.0 / _unit(np.linalg.norm(Ti @ F, axis=0))
+    if K is not None:  # else keep the channel scalings given (a diagonal fallback's ones)
+        su = _unit(np.linalg.norm(K @ Ts, axis=1))
+    if F is not None:
+        sy = 1.0 / _unit(np.linalg.norm(Ti @ F, axis=0))
     cw = 1.0 / np.sqrt(cost) if cost > 0 and np.isfinite(cost) else 1.0
     return LmiScaling(Ts, Ti, su, sy, float(cw), source, K, F, cost_h2)
 
