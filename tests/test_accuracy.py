@@ -117,10 +117,12 @@ def test_the_bound_covers_the_observed_error_and_the_warning_follows_it(seed):
     assert bool(warned) == (res.accuracy > WARN_ABOVE or zero or fragile)
 
 
-@pytest.mark.parametrize("route", ["state-feedback", "regulator", "separation"])
+@pytest.mark.parametrize("route", ["state-feedback", "regulator", "separation", "lmi"])
 def test_every_route_states_its_accuracy(double_integrator, route):
     plant, pattern, X, U = double_integrator
-    if route == "state-feedback":
+    if route == "lmi":
+        pytest.importorskip("cvxpy")
+    if route in ("state-feedback", "lmi"):
         res = pg.design(plant, pattern, X=X, U=U, method=route)
     else:
         res = pg.baseline(plant, pattern, X=X, U=U, kind=route)

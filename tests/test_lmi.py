@@ -130,7 +130,11 @@ def assert_honest(res, optimum, caught=(), *, lqg=None):
     assert tc.cost == pytest.approx(res.cost, rel=1e-9, abs=1e-12 * s)
     assert res.cost >= optimum - slack - 1e-9 * abs(optimum)  # no controller beats γ*
     assert res.cost - optimum <= gap * s + slack
-    warned = any(issubclass(w.category, pg.errors.ConditioningWarning) for w in caught)
+    warned = any(  # the optimality warning (accuracy.py's one is about evaluation)
+        issubclass(w.category, pg.errors.ConditioningWarning)
+        and "the LMI optimum" in str(w.message)
+        for w in caught
+    )
     assert warned == (gap > lmi_module.WARN_RTOL)
 
 

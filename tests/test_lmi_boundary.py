@@ -139,7 +139,8 @@ def test_a_design_far_from_the_optimum_warns_with_the_number():
         res = pg.design(plant, pattern, X=X, U=U, method="lmi")
     gap, delta = res.details["lmi_gap"], res.details["lmi_backoff"]
     assert gap > 1e-6 and delta in BACKOFFS
-    assert f"{gap:.1e}" in str(rec[0].message) and f"δ = {delta:.0e}" in str(rec[0].message)
+    first = next(w for w in rec if issubclass(w.category, pg.errors.ConditioningWarning))
+    assert f"{gap:.1e}" in str(first.message) and f"δ = {delta:.0e}" in str(first.message)
 
 
 @pytest.mark.parametrize("delta", [1e-4, 1e-2])

@@ -144,7 +144,11 @@ def design(plant, pattern, X, U):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", pg.errors.ConditioningWarning)
         res = pg.design(plant, pattern, X=X, U=U, method="lmi")
-    warned = any(issubclass(w.category, pg.errors.ConditioningWarning) for w in caught)
+    warned = any(  # the optimality warning (accuracy.py's one is about evaluation)
+        issubclass(w.category, pg.errors.ConditioningWarning)
+        and "the LMI optimum" in str(w.message)
+        for w in caught
+    )
     return res, warned
 
 
@@ -239,5 +243,5 @@ def test_known_refusal():  # on candidates whose closed loop is not resolvable
     the LMI's points nor Lemma 4 nor the back-off give a controller that transient_cost
     can verify; the route refuses with VerificationError rather than return it."""
     plant, pattern, X, U = singular_problem(3007, 2, 1, 1, "mixture", "D2")
-    with pytest.raises(pg.VerificationError, match=r"no solve of \(45\)"):
+    with pytest.raises(pg.VerificationError, match=r"no solve of \(45\)|not even its magnitude"):
         pg.design(plant, pattern, X=X, U=U, method="lmi")

@@ -81,6 +81,7 @@ def result_to_json(res: DesignResult) -> dict:
         "method": res.method,
         "dt": res.plant.dt,
         "cost": res.cost,
+        "accuracy": res.accuracy if np.isfinite(res.accuracy) else None,
         "X": _matrix(res.X),
         "U": _matrix(res.U),
         "Y": _matrix(res.Y),

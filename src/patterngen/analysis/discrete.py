@@ -29,6 +29,7 @@ In the time domain: after an impulse ``w(0) = w_o`` from rest, ``œÅ_0 = 0``, ``œ
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import scipy.linalg as sla
@@ -66,7 +67,9 @@ class ContinuousSplit:
         bound it does not depend on how E aligns with ill-conditioned eigenvectors.
         """
         try:
-            P = sla.solve_continuous_lyapunov(S, -np.eye(S.shape[0]))
+            with warnings.catch_warnings():  # scipy's note on near-axis eigenvalue pairs
+                warnings.simplefilter("ignore", RuntimeWarning)
+                P = sla.solve_continuous_lyapunov(S, -np.eye(S.shape[0]))
         except (np.linalg.LinAlgError, ValueError):
             return False
         P = (P + P.T) / 2

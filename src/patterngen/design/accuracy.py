@@ -22,7 +22,9 @@ run, and two independent evaluations that agree give the tighter bound
 ``|γ − γ_tc|/γ + rounding_bound(γ_tc)``; the smaller of the two bounds is reported.
 
 Every route sets ``accuracy``; :func:`warn_inaccurate` issues the ConditioningWarning
-when it exceeds ``WARN_ABOVE`` or the cost is zero to working accuracy.
+when it exceeds ``WARN_ABOVE`` or the cost is zero to working accuracy, and
+:func:`refuse_unknown` refuses a design whose accuracy is ``REFUSE_AT`` = 100 % or worse
+(its cost is not known even in magnitude).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import ConditioningWarning
+from ..errors import ConditioningWarning, VerificationError
 
 __all__ = [
     "LOOSE",
@@ -40,6 +42,7 @@ __all__ = [
     "ZERO_RTOL",
     "cost_floor",
     "independent_bound",
+    "refuse_unknown",
     "relative",
     "structural_bound",
     "warn_inaccurate",
@@ -47,6 +50,8 @@ __all__ = [
 
 #: ``accuracy`` above this: a ConditioningWarning with the number.
 WARN_ABOVE = 1e-6
+#: ``accuracy`` at or above this: the cost is not known even in magnitude; refused.
+REFUSE_AT = 1.0
 #: The cheap bound above this: tighten it with the independent transient_cost.
 LOOSE = 1e-8
 #: Costs below ZERO_RTOL · ϱ(0, 0) are zero to working accuracy (the floor).
@@ -84,6 +89,16 @@ def independent_bound(cost: float, tc, floor: float) -> float:
     if tc.cost is None or not math.isfinite(tc.cost):
         return math.inf
     return relative(tc.cost - cost, cost, floor) + float(tc.admissibility.rounding_bound)
+
+
+def refuse_unknown(accuracy: float, cost: float, route: str) -> None:
+    """Raise VerificationError when the cost is not known even in magnitude (≥ REFUSE_AT)."""
+    if not accuracy < REFUSE_AT:
+        raise VerificationError(
+            f"{route}: the returned controller's cost {cost:.6g} is known only to a relative "
+            f"accuracy of {accuracy:.1e}: not even its magnitude can be verified in double "
+            "precision; the design was not returned"
+        )
 
 
 def warn_inaccurate(accuracy: float, cost: float, floor: float, route: str, stacklevel: int = 4):

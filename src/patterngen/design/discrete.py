@@ -71,6 +71,14 @@ from ..analysis.transient import transient_cost
 from ..errors import ConditioningWarning, RankDeficiencyError, TimebaseError, VerificationError
 from ..normalize import regular_form
 from ..regulator import dual_regulator_residual
+from .accuracy import (
+    LOOSE,
+    cost_floor,
+    independent_bound,
+    refuse_unknown,
+    relative,
+    warn_inaccurate,
+)
 from .common import check_types, resolve_xu
 from .controller import controller_48
 from .discrete_h2 import dare_pair, varrho_d
@@ -204,8 +212,13 @@ def design_discrete(
         "generator_gain_ratio": gain,
         "direct_term_norm": float(np.linalg.norm(D)),
     }
-    if verify == "full" or fragile:
-        _independent(plant, pattern, controller, X, primal, ref, residuals, details, why)
+    floor = cost_floor(h2)
+    accuracy = max(  # relative to γ itself (accuracy.py), not to the H2 scale of `ref`
+        relative(g, primal, floor) for g in (primal - dual, sol.objective - primal, user - primal)
+    )
+    if verify == "full" or fragile or accuracy > LOOSE:
+        tc = _independent(plant, pattern, controller, X, primal, ref, residuals, details, why)
+        accuracy = min(accuracy, independent_bound(primal, tc, floor))
         if fragile:
             warnings.warn(
                 f"the optimal generator gain ‖Ṽ‖ is {gain:.1e} times the Kalman gain ‖𝓕‖ "
@@ -214,6 +227,9 @@ def design_discrete(
                 ConditioningWarning,
                 stacklevel=3,
             )
+    refuse_unknown(accuracy, primal, f"discrete Theorem 2{why}")
+    if not fragile:
+        warn_inaccurate(accuracy, primal, floor, "discrete Theorem 2")
     r = pattern.r
     return DesignResult(
         plant=plant,
@@ -237,10 +253,11 @@ def design_discrete(
         residuals=residuals,
         verification=verify,
         details=details,
+        accuracy=float(accuracy),
     )
 
 
-def _independent(plant, pattern, controller, X, cost, ref, residuals, details, why) -> None:
+def _independent(plant, pattern, controller, X, cost, ref, residuals, details, why):
     """The check that does not trust the derivation: transient_cost of (48d)."""
     tc = transient_cost(plant, pattern, controller, X=X)
     if tc.cost is None or not np.isfinite(tc.cost):
@@ -255,6 +272,7 @@ def _independent(plant, pattern, controller, X, cost, ref, residuals, details, w
             f"discrete Theorem 2 cost {cost:.10g} disagrees with the independent "
             f"transient_cost {tc.cost:.10g} (relative {gap:.1e}){why}"
         )
+    return tc
 
 
 def _check(residuals: dict[str, float], why: str = "") -> None:

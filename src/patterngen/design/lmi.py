@@ -97,6 +97,7 @@ import numpy as np
 from .._arrays import frozen
 from .._timebase import require_continuous
 from ..errors import ConditioningWarning, MissingDependencyError, SolverError, VerificationError
+from .accuracy import cost_floor, refuse_unknown, warn_inaccurate
 from .common import check_types, resolve_xu
 from .lmi_boundary import BACKOFFS, FALLBACK_EPS, REGULARIZATIONS, back_off, lemma4
 from .lmi_candidates import Run
@@ -341,6 +342,12 @@ def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves, run_sca
     if scaling.cost_h2 is not None and not scaling.regularized:
         details["cost_h2"] = scaling.cost_h2
     residuals = {**reg, "dual_regulator": dual_res, "lmi_gap": gap}
+    # the cost is transient_cost's evaluation of the returned controller: as accurate as the
+    # evaluator's own separation bound (accuracy.py); lmi_gap is about optimality instead
+    accuracy = float(adm.rounding_bound)
+    floor = cost_floor(details.get("cost_h2"))
+    refuse_unknown(accuracy, float(tc.cost), "Theorem 1 LMI")
+    warn_inaccurate(accuracy, float(tc.cost), floor, "Theorem 1 LMI", stacklevel=4)
     return DesignResult(
         plant=plant,
         pattern=pattern,
@@ -363,4 +370,5 @@ def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves, run_sca
         residuals=residuals,
         verification="full",
         details=details,
+        accuracy=accuracy,
     )

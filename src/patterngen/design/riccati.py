@@ -42,6 +42,7 @@ from .accuracy import (
     LOOSE,
     cost_floor,
     independent_bound,
+    refuse_unknown,
     relative,
     structural_bound,
     warn_inaccurate,
@@ -209,6 +210,7 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
                 f"bounds {accuracy:.1e} and {rb:.1e}){broken}{why}"
             )
         accuracy = min(accuracy, independent_bound(primal, tc, floor))
+    refuse_unknown(accuracy, primal, f"Theorem 2{why}")
     if fragile:
         warnings.warn(
             f"the optimal generator gain ‖Ṽ‖ is {gain:.1e} times the Kalman gain ‖𝓕‖ "
