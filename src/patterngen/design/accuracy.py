@@ -50,8 +50,10 @@ __all__ = [
 
 #: ``accuracy`` above this: a ConditioningWarning with the number.
 WARN_ABOVE = 1e-6
-#: ``accuracy`` at or above this: the cost is not known even in magnitude; refused.
+#: An error bound of REFUSE_AT × the cost, and above ZERO_REFUSE · ϱ(0, 0): the cost is
+#: not known even in magnitude; refused.
 REFUSE_AT = 1.0
+ZERO_REFUSE = 1e-8
 #: The cheap bound above this: tighten it with the independent transient_cost.
 LOOSE = 1e-8
 #: Costs below ZERO_RTOL · ϱ(0, 0) are zero to working accuracy (the floor).
@@ -91,9 +93,16 @@ def independent_bound(cost: float, tc, floor: float) -> float:
     return relative(tc.cost - cost, cost, floor) + float(tc.admissibility.rounding_bound)
 
 
-def refuse_unknown(accuracy: float, cost: float, route: str) -> None:
-    """Raise VerificationError when the cost is not known even in magnitude (≥ REFUSE_AT)."""
-    if not accuracy < REFUSE_AT:
+def refuse_unknown(accuracy: float, cost: float, floor: float, route: str) -> None:
+    """Raise VerificationError when the cost is not known even in magnitude.
+
+    That is: the absolute error bound ``accuracy · max(|cost|, floor)`` is at least the cost
+    itself (``REFUSE_AT`` = 100 %) *and* more than ``ZERO_REFUSE`` of the LQG scale (for a
+    cost that is zero to working accuracy, an error of 1e-11·ϱ(0, 0) is still "zero").
+    """
+    error = accuracy * max(abs(cost), floor)
+    negligible = floor > 0 and error <= ZERO_REFUSE / ZERO_RTOL * floor
+    if not (error < REFUSE_AT * abs(cost) or negligible):
         raise VerificationError(
             f"{route}: the returned controller's cost {cost:.6g} is known only to a relative "
             f"accuracy of {accuracy:.1e}: not even its magnitude can be verified in double "

@@ -227,7 +227,7 @@ def design_discrete(
                 ConditioningWarning,
                 stacklevel=3,
             )
-    refuse_unknown(accuracy, primal, f"discrete Theorem 2{why}")
+    refuse_unknown(accuracy, primal, floor, f"discrete Theorem 2{why}")
     if not fragile:
         warn_inaccurate(accuracy, primal, floor, "discrete Theorem 2")
     r = pattern.r

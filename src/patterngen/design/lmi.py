@@ -346,7 +346,7 @@ def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves, run_sca
     # evaluator's own separation bound (accuracy.py); lmi_gap is about optimality instead
     accuracy = float(adm.rounding_bound)
     floor = cost_floor(details.get("cost_h2"))
-    refuse_unknown(accuracy, float(tc.cost), "Theorem 1 LMI")
+    refuse_unknown(accuracy, float(tc.cost), floor, "Theorem 1 LMI")
     warn_inaccurate(accuracy, float(tc.cost), floor, "Theorem 1 LMI", stacklevel=4)
     return DesignResult(
         plant=plant,

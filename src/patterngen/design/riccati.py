@@ -210,7 +210,7 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
                 f"bounds {accuracy:.1e} and {rb:.1e}){broken}{why}"
             )
         accuracy = min(accuracy, independent_bound(primal, tc, floor))
-    refuse_unknown(accuracy, primal, f"Theorem 2{why}")
+    refuse_unknown(accuracy, primal, floor, f"Theorem 2{why}")
     if fragile:
         warnings.warn(
             f"the optimal generator gain ‖Ṽ‖ is {gain:.1e} times the Kalman gain ‖𝓕‖ "
