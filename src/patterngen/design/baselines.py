@@ -34,7 +34,7 @@ from ..errors import VerificationError
 from ..linalg.sylvester import PatternSylvester
 from ..normalize import regular_form
 from ..regulator import dual_regulator_residual
-from .accuracy import cost_floor, relative, warn_inaccurate
+from .accuracy import cost_floor, refuse_unknown, relative, warn_inaccurate
 from .common import check_types, resolve_xu
 from .controller import controller_48
 from .h2 import riccati_pair
@@ -135,6 +135,7 @@ def baseline(
     floor = cost_floor(h2)
     pd = relative(primal - dual, primal, floor)
     accuracy = min(tc.admissibility.rounding_bound, relative(tc.cost - primal, tc.cost, floor) + pd)
+    refuse_unknown(accuracy, float(tc.cost), floor, f"the {kind} baseline")
     warn_inaccurate(accuracy, float(tc.cost), floor, f"the {kind} baseline", stacklevel=3)
     residuals = {
         "riccati_P": pair.lqr.residual,

@@ -58,7 +58,7 @@ from ..linalg.riccati import care
 from ..normalize import require_regular
 from ..plant import GeneralizedPlant
 from ..regulator import dual_regulator_residual
-from .accuracy import cost_floor, independent_bound, warn_inaccurate
+from .accuracy import cost_floor, independent_bound, refuse_unknown, relative, warn_inaccurate
 from .common import check_types, resolve_xu
 from .result import DesignResult
 
@@ -167,16 +167,19 @@ def design_state_feedback(
     tc = transient_cost(sf, pattern, controller, X=X)
     if tc.cost is None or not np.isfinite(tc.cost):
         raise VerificationError(f"Corollary 1 controller failed the independent check: {tc.reason}")
-    scale = max(cost_49, np.finfo(float).tiny)
-    gap = abs(tc.cost - cost) / scale
-    if gap > COST_RTOL:
+    floor = cost_floor(cost_49)
+    gap = relative(tc.cost - cost, cost, floor)  # against γ* itself
+    rb = tc.admissibility.rounding_bound  # what the evaluator can resolve
+    if gap > max(COST_RTOL, rb) and abs(tc.cost - cost) > COST_RTOL * cost_49:
         raise VerificationError(
             f"Corollary 1 cost tr(B1ᵀ𝒫ₓB1) = {cost:.10g} disagrees with the independent "
-            f"transient_cost {tc.cost:.10g} (relative {gap:.1e}); the design was not returned"
+            f"transient_cost {tc.cost:.10g} (relative {gap:.1e}, beyond the evaluator's "
+            f"bound {rb:.1e}); the design was not returned"
         )
     # the formula tr(B1ᵀ𝒫ₓB1) against the independent evaluation (module docstring)
-    accuracy = independent_bound(cost, tc, cost_floor(cost_49))
-    warn_inaccurate(accuracy, cost, cost_floor(cost_49), "Corollary 1", stacklevel=3)
+    accuracy = independent_bound(cost, tc, floor)
+    refuse_unknown(accuracy, cost, floor, "Corollary 1")
+    warn_inaccurate(accuracy, cost, floor, "Corollary 1", stacklevel=3)
     residuals = {
         "riccati_P": lqr.residual,
         **reg,
