@@ -61,9 +61,12 @@ def draw(seed: int, hard: bool = False):
     make = random_regular_plant if regular else random_plant
     plant = make(rng, n, nu, ny, share=Lam if share else None)
     tags = [kind, "shared" if share else "", "regular" if regular else "normalized"]
-    if rng.random() < 0.1:  # one mode nearly uncontrollable from u
-        w, V = sla.eig(plant.A)
-        k = int(rng.integers(n))
+    w, V = sla.eig(plant.A)
+    k = int(rng.integers(n))
+    simple = np.min(np.abs(np.delete(w, k) - w[k]), initial=np.inf) > 1e-6 * (1 + abs(w[k]))
+    if rng.random() < 0.1 and simple and np.linalg.cond(V) < 1e8:  # one mode nearly
+        # uncontrollable from u (a simple eigenvalue: the modal split of a Jordan block
+        # is not defined, and weakening "it" makes the whole block uncontrollable)
         left = np.linalg.inv(V)[k]  # left eigenvector of mode k
         delta = 10.0 ** -(rng.uniform(4, 6) if hard else rng.uniform(1, 4))
         part = np.outer(V[:, k], left @ plant.B2)  # B2's component along mode k
