@@ -43,7 +43,7 @@ def test_fig3_durations_and_frames(f3):
     for run in f3.runs.values():
         assert run.sim.t[-1] == pytest.approx(11.0 if run.c[1] == 0 else 8.0)
     t = f3.runs["i"].sim.t
-    from patterngen.plotting import frame_indices
+    from patterngen.reproduce.cart_pendulum.figures import frame_indices
 
     assert frame_indices(t).size == 56  # 5 frames/s over 0 ≤ t ≤ 11
 
@@ -224,8 +224,8 @@ def test_summary_keys(f3, rp, na):
 
 
 def test_figure_builders(f3, rp, na):
-    from patterngen import plotting
-    from patterngen.animation import fig6_7_animation
+    from patterngen.reproduce.cart_pendulum import figures as plotting
+    from patterngen.reproduce.cart_pendulum.animation import fig6_7_animation
 
     fig = plotting.fig3(f3)
     assert len(fig.axes) == 6

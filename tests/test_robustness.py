@@ -102,7 +102,7 @@ def test_robustness_on_dask_equals_serial(formation_design):
 
 def test_histogram_figure(formation_design):
     f, res = formation_design
-    from patterngen.plotting_common import robustness_figure
+    from patterngen.plotting import robustness_figure
     from patterngen.reproduce.formation import mass_sampler
 
     rob = pg.robustness(res, functools.partial(mass_sampler, f, 0.1), samples=5, workers=0)

@@ -28,12 +28,12 @@ import numpy as np
 
 from . import __version__
 from .analysis import transient_cost
-from .cli_output import png_bytes, prepare_out, write_files
+from .cli_demo import add_demo_parser
+from .cli_output import UsageError
 from .cli_sweep import add_sweep_parser
 from .design import METHODS, DesignResult, baseline, design
 from .design.baselines import KINDS as BASELINES
 from .errors import DimensionError, PatterngenError
-from .pattern import TargetPattern
 from .spec import Spec, spec_from_mapping
 
 __all__ = ["load_spec", "main"]
@@ -41,11 +41,7 @@ __all__ = ["load_spec", "main"]
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, exit 2 (argparse prints usage + 2 lines)
-        raise _UsageError(f"{message} (see '{self.prog} --help')")
-
-
-class _UsageError(Exception):
-    pass
+        raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
 def load_spec(path: str | Path) -> Spec:
@@ -134,7 +130,7 @@ def _xu_json(rep) -> dict:
 
 def _cmd_design(args) -> int:
     if args.baseline is not None and args.method not in ("auto", "riccati"):
-        raise _UsageError(
+        raise UsageError(
             f"--baseline {args.baseline} cannot be combined with --method {args.method}: "
             "a baseline is a fixed (non-optimal) controller of the form (48)"
         )
@@ -176,136 +172,6 @@ def _cmd_check(args) -> int:
     spec = load_spec(args.spec)
     X = spec.X
     print(spec.plant.assumptions(None if X is None else np.asarray(X, dtype=float)))
-    return 0
-
-
-class _DefaultOut(str):
-    """The --out default: ``demo-out``, except ``demo-formation`` for ``demo formation``."""
-
-
-def _cmd_demo(args) -> int:
-    formation_only = {"--agents": args.agents, "--scaling-max": args.scaling_max}
-    if args.name != "formation":
-        given = [k for k, v in formation_only.items() if v is not None]
-        if args.workers is not None:
-            given.append("--workers")
-        if given:
-            raise _UsageError(f"{', '.join(given)} apply to 'demo formation' only")
-    if args.name == "formation":
-        from .cli_sweep import demo_formation
-
-        out = "demo-formation" if isinstance(args.out, _DefaultOut) else args.out
-        return demo_formation(
-            Path(out),
-            agents=6 if args.agents is None else args.agents,
-            workers=2 if args.workers is None else args.workers,
-            scaling_max=400 if args.scaling_max is None else args.scaling_max,
-        )
-    if args.name == "cart-pendulum":
-        return _demo_cart_pendulum(Path(args.out))
-    return _demo_double_integrator()
-
-
-#: The PNG resolution of the demo figures [dots per inch].
-DEMO_DPI = 110
-#: GIF playback rate: the animation has 5 frames per simulated second, played at 2x.
-GIF_FPS = 10
-
-
-def _demo_cart_pendulum(out: Path) -> int:
-    """Section V of the paper: Figs. 3–7, an animated GIF and summary.json in ``out``.
-
-    Everything is computed and drawn first; the seven files are then written, each
-    atomically (:mod:`patterngen.cli_output`); nothing else in ``out`` is touched.
-    """
-    import tempfile
-    import time
-
-    start = time.perf_counter()
-    prepare_out(out)
-    steps = 6
-
-    def step(k: int, message: str) -> None:
-        print(
-            f"[{k}/{steps} {time.perf_counter() - start:5.1f} s] {message}",
-            file=sys.stderr,
-            flush=True,
-        )
-
-    step(1, "Fig. 3: designing and simulating the six patterns of Table I")
-    from .reproduce import cart_pendulum as rc
-
-    f3 = rc.fig3()
-    step(2, "Figs. 4/5: replanning, optimal (Y, V) vs the (Y, V) = (0, 0) regulator, ħ_x = 100, 3")
-    rp = rc.replanning()
-    step(3, "Figs. 6/7: nonlinear plant (50), linear (48) vs the Hopf generator (54)")
-    na = rc.nonlinear_augmentation()
-    step(4, "drawing fig3 … fig7")
-    from . import plotting
-    from .animation import fig6_7_animation
-
-    files = {
-        f"{name}.png": png_bytes(make(data), dpi=DEMO_DPI)
-        for name, make, data in (
-            ("fig3", plotting.fig3, f3),
-            ("fig4", plotting.fig4, rp),
-            ("fig5", plotting.fig5, rp),
-            ("fig6", plotting.fig6, na),
-            ("fig7", plotting.fig7, na),
-        )
-    }
-    frames = fig6_7_animation(na)
-    step(5, f"drawing fig6_7.gif ({frames.frame_count} frames)")
-    from matplotlib.animation import PillowWriter
-
-    writer = PillowWriter(fps=GIF_FPS)
-    with tempfile.TemporaryDirectory() as tmp:  # Pillow writes to a path: a private one
-        gif = Path(tmp) / "fig6_7.gif"
-        with writer.saving(frames.fig, str(gif), dpi=frames.fig.dpi):
-            for k in range(frames.frame_count):
-                frames.update(k)
-                writer.grab_frame()
-        files["fig6_7.gif"] = gif.read_bytes()
-    step(6, "writing the files")
-    summary = rc.summary(f3, rp, na)
-    summary["elapsed_seconds"] = round(time.perf_counter() - start, 2)
-    files["summary.json"] = (json.dumps(summary, indent=2) + "\n").encode("utf-8")
-    written = write_files(out, files)
-    _print_demo_summary(summary, written)
-    return 0
-
-
-def _print_demo_summary(s: dict, written: list[Path]) -> None:
-    costs = ", ".join(f"({k}) {v / 1e6:.2f}" for k, v in s["costs"].items())
-    rep, nl = s["replanning"], s["nonlinear"]
-    fall = f"falls at t = {nl['linear_fall_time']:.2f} s" if nl["linear_fell"] else "does not fall"
-    print("Cart–pendulum of Section V (Ludeke & Iwasaki, IEEE TAC):")
-    print(f"  Fig. 3 optimal costs [10^6]: {costs}")
-    print(
-        f"  Figs. 4/5 offset o_c after the 1st / 2nd impulse: optimal "
-        f"{rep['optimal']['first']:.3f} / {rep['optimal']['second']:.3f} m, regulator "
-        f"{rep['regulator']['first']:.3f} / {rep['regulator']['second']:.3f} m"
-    )
-    print(
-        f"  Figs. 6/7 a_o = {s['a_o']:.4f}; linear controller {fall}; Hopf generator θ "
-        f"amplitude over the last {nl['hopf_amplitude_window']:g} s = "
-        f"{nl['hopf_theta_amplitude']:.4f} rad"
-    )
-    print(f"  wrote {len(written)} files in {s['elapsed_seconds']:.1f} s:")
-    for p in written:
-        print(f"    {p}")
-
-
-def _demo_double_integrator() -> int:
-    from .examples import double_integrator
-
-    plant, pattern, X, U = double_integrator()
-    print("Built-in example: the sliding block of Section II-B (ÿ = u + w₁, y = position + w₂),")
-    print("pattern: come to rest at any position (Λ = 0). Theorem 2 design, fully verified:\n")
-    res = design(plant, pattern, X=X, U=U, verify="full")
-    print(res.summary())
-    h2 = design(plant, TargetPattern(pattern.Lam), X=np.zeros_like(X), U=np.zeros_like(U))
-    print(f"\nFor comparison, the standard H2 (LQG) cost, (X, U) = (0, 0): {h2.cost:.10g}")
     return 0
 
 
@@ -355,38 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("spec")
     k.set_defaults(func=_cmd_check)
     add_sweep_parser(sub)
-    m = sub.add_parser("demo", help="run a built-in example")
-    m.add_argument(
-        "name",
-        nargs="?",
-        default="cart-pendulum",
-        choices=("cart-pendulum", "double-integrator", "formation"),
-        help="cart-pendulum (default): reproduce Figs. 3-7 of Section V into --out; "
-        "double-integrator: print a design summary; formation: N heterogeneous agents in "
-        "a travelling wave (trajectories, re-phasing, baselines, robustness, ω sweep, "
-        "scaling table, summary.json, spec.json), under two minutes",
-    )
-    m.add_argument(
-        "--out",
-        default=_DefaultOut("demo-out"),
-        metavar="DIR",
-        help="output directory (default: demo-out; demo-formation for formation)",
-    )
-    m.add_argument("--agents", type=int, metavar="N", help="formation: agents (default 6)")
-    m.add_argument(
-        "--workers",
-        type=int,
-        metavar="K",
-        help="formation: Dask workers for robustness and sweep (default 2; 0: serial)",
-    )
-    m.add_argument(
-        "--scaling-max",
-        type=int,
-        metavar="N",
-        help="formation: largest N of the design-time table (default 400; sizes that "
-        "would not fit the two-minute budget are skipped and listed)",
-    )
-    m.set_defaults(func=_cmd_demo)
+    add_demo_parser(sub)
     return parser
 
 
@@ -402,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
         return code
     except SystemExit as e:  # --help and --version
         return int(e.code or 0)
-    except (_UsageError, PatterngenError, ValueError, ArithmeticError, OSError) as e:
+    except (UsageError, PatterngenError, ValueError, ArithmeticError, OSError) as e:
         return _error(str(e))
     except Exception as e:
         if os.environ.get("PATTERNGEN_DEBUG"):

@@ -4,6 +4,9 @@ Every file goes to a temporary file in the target directory first and is then re
 over its name (``os.replace``, atomic on POSIX), so an interrupted run never leaves a
 half-written file; only the files a command names are touched, never an unrelated file
 in the directory. Commands compute everything first and write at the end.
+
+:class:`UsageError` is the command line's own error (a bad combination of options),
+shared by its modules; like every error it is printed as one line with exit status 2.
 """
 
 from __future__ import annotations
@@ -13,7 +16,11 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["png_bytes", "prepare_out", "write_atomic", "write_files"]
+__all__ = ["UsageError", "png_bytes", "prepare_out", "write_atomic", "write_files"]
+
+
+class UsageError(Exception):
+    """A command-line usage error: printed as one line ``error: ...``, exit status 2."""
 
 
 def prepare_out(out: Path) -> None:

@@ -1,4 +1,4 @@
-"""``patterngen sweep`` and ``patterngen demo formation``: the command line's file writers.
+"""``patterngen sweep``: the command line's writer of a parameter sweep.
 
 Part of the command line (with :mod:`patterngen.cli`, the only modules that read files or
 print). Every output file is written only after the whole computation succeeded, each
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .cli_output import png_bytes, prepare_out, write_files
 
-__all__ = ["SWEEP_HELP", "add_sweep_parser", "cmd_sweep"]
+__all__ = ["SWEEP_HELP", "Progress", "add_sweep_parser", "cmd_sweep"]
 
 SWEEP_HELP = """\
 Design at every point of a parameter grid (each a full, verified pg.design), in parallel
@@ -132,7 +132,7 @@ def cmd_sweep(args) -> int:
         verify=args.verify,
         progress=Progress("points"),
     )
-    from .plotting_common import sweep_figure
+    from .plotting import sweep_figure
 
     files = {"sweep.csv": res.to_csv().encode(), "sweep.png": png_bytes(sweep_figure(res))}
     if args.json:
@@ -144,64 +144,4 @@ def cmd_sweep(args) -> int:
         print(res.summary())
         for p in written:
             print(f"  wrote {p}")
-    return 0
-
-
-#: The files ``demo formation`` writes (and the only ones it touches in DIR).
-FORMATION_FILES = (
-    "trajectories.png",
-    "rephasing.png",
-    "costs.png",
-    "sweep.png",
-    "robustness.png",
-    "scaling.png",
-    "sweep.csv",
-    "summary.json",
-    "spec.json",
-)
-
-
-def demo_formation(out: Path, *, agents: int, workers: int | None, scaling_max: int) -> int:
-    """``patterngen demo formation``: the showcase of :mod:`patterngen.reproduce.formation`."""
-    start = time.perf_counter()
-    if agents < 2:
-        raise ValueError(f"--agents should be ≥ 2, got {agents}")
-    prepare_out(out)
-
-    def say(message: str) -> None:
-        print(f"[{time.perf_counter() - start:5.1f} s] {message}", file=sys.stderr, flush=True)
-
-    from .parallel import dask_available
-    from .reproduce import formation as rf
-    from .reproduce.formation_figures import figures
-
-    if not dask_available() and workers != 0:
-        say("note: dask.distributed is not installed: robustness and sweep run serially")
-        workers = 0
-    demo = rf.run(agents, workers=workers, scaling_max=scaling_max, log=say)
-    say("drawing the figures")
-    files = {name: png_bytes(fig) for name, fig in figures(demo).items()}
-    summary = rf.summary(demo)
-    summary["elapsed_seconds"] = round(time.perf_counter() - start, 2)
-    files["sweep.csv"] = demo.sweep.to_csv().encode()
-    files["summary.json"] = (json.dumps(summary, indent=2) + "\n").encode()
-    files["spec.json"] = (json.dumps(rf.spec_mapping(demo)) + "\n").encode()
-    assert set(files) == set(FORMATION_FILES)
-    written = write_files(out, files)
-    s = summary
-    print(f"Heterogeneous formation, {s['agents']} agents (n = {s['n']}), ω = {s['omega']:g}:")
-    print(
-        f"  cost: optimal {s['cost_optimal']:.6g}, separation {s['cost_separation']:.6g}, "
-        f"regulator {s['cost_regulator']:.6g}"
-    )
-    print(f"  after the kick every neighbour lags by 360/N ± {s['phase_error_deg']:.2g} deg")
-    print(f"  robustness: {demo.robustness.headline()}")
-    sc = ", ".join(f"N={k}: {v:.2f} s" for k, v in s["scaling"].items())
-    print(
-        f"  design time: {sc}"
-        + (f" (skipped {list(s['scaling_skipped'])})" if s["scaling_skipped"] else "")
-    )
-    print(f"  wrote {len(written)} files in {s['elapsed_seconds']:.1f} s:")
-    for p in written:
-        print(f"    {p}")
     return 0

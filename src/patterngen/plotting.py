@@ -1,367 +1,226 @@
-"""Figures 3–7 of Section V from the data of :mod:`patterngen.reproduce.cart_pendulum`.
+"""Generic figures: time responses, sweeps, robustness histograms, cost comparisons.
 
 Every function returns a ``matplotlib.figure.Figure`` built with the object-oriented API
-(no pyplot, no global backend); the caller saves it (the CLI writes PNG files). A
-snapshot draws the cart as a square, the rod as a line and the point mass as a circle,
-five frames per second, later frames darker, as in the paper's Figs. 3, 4 and 6.
-
-Ludeke & Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Figs. 3–7.
+(no pyplot, no global backend); the caller saves it. Nothing here knows a particular
+system: the showcases (:mod:`patterngen.reproduce.cart_pendulum.figures`,
+:mod:`patterngen.reproduce.formation.figures`), ``patterngen sweep`` and ``patterngen
+simulate`` draw with these.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from matplotlib.collections import LineCollection, PatchCollection
-from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Rectangle
+from collections.abc import Sequence
 
-from .reproduce.cart_pendulum import FPS, ROMAN, Fig3, NonlinearAugmentation, Replanning, Run
+import numpy as np
+from matplotlib.figure import Figure
 
 __all__ = [
     "COLORS",
-    "draw_cart_pendulum",
-    "fig3",
-    "fig4",
-    "fig5",
-    "fig6",
-    "fig7",
-    "frame_indices",
-    "snapshot_panel",
+    "cost_comparison",
+    "figure_legend",
+    "mark_impulses",
+    "robustness_figure",
+    "sweep_figure",
+    "time_responses",
 ]
 
-#: Line colours of the paper: optimal blue, regulator red, linear green, target black.
-COLORS = {
-    "optimal": "tab:blue",
-    "regulator": "tab:red",
-    "linear": "tab:green",
-    "hopf": "tab:blue",
-    "target": "black",
-    "initial": "tab:blue",
-    "offset": "tab:red",
-    "new_offset": "tab:purple",
-}
-CART = 0.9  # side of the cart square [m] (drawing only; the model has no cart size)
-MASS = 0.32  # radius of the point-mass circle [m]
+#: Colours of the controllers compared throughout.
+COLORS = {"optimal": "tab:blue", "separation": "tab:orange", "regulator": "tab:red"}
 
 
-def frame_indices(t: np.ndarray, fps: float = FPS) -> np.ndarray:
-    """Indices of the samples at multiples of ``1/fps`` (the snapshot frames)."""
-    k = t * fps
-    return np.flatnonzero(np.abs(k - np.round(k)) < 1e-6 * fps)
+def mark_impulses(ax, times, *, color: str = "0.5", ls: str = ":") -> None:
+    """Thin vertical lines at the impulse times (behind the data)."""
+    for tk in times:
+        ax.axvline(tk, color=color, lw=0.8, ls=ls, zorder=0)
 
 
-def draw_cart_pendulum(ax, x_c, theta, ell, *, colors, alpha=1.0, zorder=2):
-    """Draw cart–pendulum configurations ``(x_c[i], θ[i])`` with per-frame ``colors``."""
-    x_c, theta = np.atleast_1d(x_c), np.atleast_1d(theta)
-    xm, ym = x_c + ell * np.sin(theta), ell * np.cos(theta)
-    carts = [Rectangle((xc - CART / 2, -CART), CART, CART) for xc in x_c]
-    masses = [Circle((a, b), MASS) for a, b in zip(xm, ym, strict=True)]
-    rods = np.stack([np.stack([x_c, np.zeros_like(x_c)], 1), np.stack([xm, ym], 1)], 1)
-    kw = {"alpha": alpha, "zorder": zorder}
-    ax.add_collection(
-        PatchCollection(carts, facecolors="white", edgecolors=colors, linewidths=1.0, **kw)
-    )
-    ax.add_collection(LineCollection(rods, colors=colors, linewidths=1.2, **kw))
-    ax.add_collection(
-        PatchCollection(masses, facecolors=colors, edgecolors=colors, linewidths=0.5, **kw)
-    )
-
-
-def _frame_colors(n: int, base=(0.0, 0.0, 0.0)):
-    """Light grey (early) to ``base`` (late); the last frame fully opaque."""
-    s = np.linspace(0.0, 1.0, max(n, 1)) ** 1.5
-    rgb = (1 - s)[:, None] * 0.78 + s[:, None] * np.asarray(base)[None, :]
-    alpha = 0.35 + 0.5 * s
-    alpha[-1] = 1.0
-    return np.column_stack([rgb, alpha])
-
-
-def snapshot_panel(ax, run: Run, *, bars=(), xlim=None, fps: float = FPS, stop_note=True):
-    """Snapshots of ``run`` on ``ax`` at ``fps`` frames/s, with vertical ``bars``.
-
-    ``bars`` is a sequence of ``(x, colour, label)``: vertical lines from the track to
-    above the pendulum (the paper's initial-position and offset bars).
-    """
-    sim, ell = run.sim, run.params.ell
-    idx = frame_indices(sim.t, fps)
-    draw_cart_pendulum(ax, sim.x[idx, 2], sim.x[idx, 0], ell, colors=_frame_colors(idx.size))
-    top = ell + 1.0
-    for x, color, label in bars:
-        ax.plot([x, x], [-CART, top], color=color, lw=2.6, alpha=0.85, zorder=5, label=label)
-    lo = np.min(sim.x[idx, 2] + ell * np.minimum(np.sin(sim.x[idx, 0]), 0)) - 1.5
-    hi = np.max(sim.x[idx, 2] + ell * np.maximum(np.sin(sim.x[idx, 0]), 0)) + 1.5
-    ax.set_xlim(xlim if xlim is not None else (lo, hi))
-    ax.set_ylim(-CART - 0.4, top + 0.6)
-    ax.axhline(-CART, color="0.35", lw=1.0, zorder=1)
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_yticks([0, ell])
-    if sim.stopped and stop_note:
-        ax.text(
-            0.99,
-            0.95,
-            f"falls (|θ| = π/2) at t = {sim.stopped_at:.1f} s",
-            transform=ax.transAxes,
-            ha="right",
-            va="top",
-            fontsize=9,
-            color="tab:red",
-        )
-
-
-def _figure_legend(fig, ax, ncol=3):
-    handles, labels = ax.get_legend_handles_labels()
+def figure_legend(fig, ax, *, ncol: int = 3, handles=None, labels=None) -> None:
+    """One legend for the whole figure, below the panels, from ``ax``'s labelled artists."""
+    if handles is None:
+        handles, labels = ax.get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=9, frameon=False)
 
 
-def _strip_size(lo, hi, ell, rows, width=14.0):
-    """Figure size for ``rows`` equal-aspect snapshot strips spanning [lo, hi] metres."""
-    height_m = ell + 1.6 + CART + 0.4
-    return width, rows * (0.92 * width * height_m / (hi - lo) + 0.45) + 1.2
+def time_responses(
+    t: np.ndarray,
+    signals: np.ndarray,
+    *,
+    labels: Sequence[str],
+    targets: Sequence[tuple[np.ndarray, np.ndarray]] = (),
+    events: Sequence[tuple[float, str]] = (),
+    ylabel: str = "",
+    xlabel: str = "time t [s]",
+    title: str = "",
+    max_panels: int = 8,
+) -> Figure:
+    """Several signals against time, one panel each, with their steady state dashed.
 
+    Parameters
+    ----------
+    t : (T,) ndarray
+    signals : (T, k) ndarray
+        Column j is drawn in panel j (at most ``max_panels``; more are spread evenly).
+    labels : sequence of str
+        One per column, shown in each panel.
+    targets : sequence of (t_seg, values)
+        Steady-state segments (e.g. (11) after each impulse), ``values`` of shape
+        ``(len(t_seg), k)``; drawn dashed black.
+    events : sequence of (time, text)
+        Vertical lines (e.g. impulses) with a label in the first panel.
+    ylabel, xlabel, title : str
 
-def _span(run: Run) -> tuple[float, float]:
-    x, th, ell = run.sim.x[:, 2], run.sim.x[:, 0], run.params.ell
-    return float(np.min(x + ell * np.minimum(np.sin(th), 0))), float(
-        np.max(x + ell * np.maximum(np.sin(th), 0))
-    )
-
-
-def fig3(data: Fig3) -> Figure:
-    """Fig. 3: the six patterns of Table I (top row c_o = 0, bottom row c_o = 1)."""
-    spans = {name: _span(data.runs[name]) for name in ROMAN}
-    cols = [
-        (min(spans[a][0], spans[b][0]) - 1.5, max(spans[a][1], spans[b][1]) + 1.5)
-        for a, b in (("i", "iv"), ("ii", "v"), ("iii", "vi"))
-    ]
-    widths = [hi - lo for lo, hi in cols]
-    fig = Figure(figsize=(16, 6.0), layout="constrained")
-    axes = fig.subplots(2, 3, gridspec_kw={"width_ratios": widths})
-    for k, name in enumerate(ROMAN):
-        run = data.runs[name]
-        ax = axes[k // 3, k % 3]
-        bars = [(0.0, COLORS["initial"], "initial cart position")]
-        if name in data.offsets:
-            bars.append((data.offsets[name], COLORS["offset"], "cart offset $o_c$"))
-        snapshot_panel(ax, run, bars=bars, xlim=cols[k % 3])
-        c = tuple(int(v) for v in run.c)
-        ax.set_title(f"({name})  {c}", fontsize=11, loc="left")
-        ax.set_title(f"{run.cost / 1e6:.2f}", fontsize=12, fontweight="bold", loc="right")
-        if k // 3 == 1:
-            ax.set_xlabel("horizontal position [m]")
-        if k % 3 == 0:
-            ax.set_ylabel("height [m]")
-    _figure_legend(fig, axes[0, 1])
-    p = data.runs["i"].params
-    fig.suptitle(
-        "Fig. 3 — linear plant (51), optimal controller (48), $d(t) = \\delta(t)$, "
-        f"$\\hbar_x = {p.h_x:g}$, $\\hbar_d = {p.h_d:g}$; panels $(c_o, c_1, c_2)$ of "
-        "Table I; bold: optimal cost $\\gamma_*$ in units of $10^6$\n"
-        "snapshots 5 frames/s (darker = later) over $0 \\leq t \\leq 11$ s when $c_1 = 0$, "
-        "$0 \\leq t \\leq 8$ s otherwise",
-        fontsize=11,
-    )
-    return fig
-
-
-def fig4(rp: Replanning) -> Figure:
-    """Fig. 4: snapshot strips (i) optimal ħ_x = 100, (ii) regulator, (iii) optimal ħ_x = 3."""
-    runs = (rp.optimal, rp.regulator, rp.optimal_soft)
-    lo = min(_span(r)[0] for r in runs) - 1.5
-    hi = max(_span(r)[1] for r in runs) + 1.5
-    fig = Figure(figsize=_strip_size(lo, hi, rp.optimal.params.ell, 3), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    keys = ("optimal", "regulator", "optimal_soft")
-    titles = (
-        "(i) autonomous control with optimal (Y, V); $\\hbar_x = 100$",
-        "(ii) classical regulation with (Y, V) = (0, 0); $\\hbar_x = 100$",
-        "(iii) autonomous control with optimal (Y, V); $\\hbar_x = 3$",
-    )
-    for ax, run, key, title in zip(axes, runs, keys, titles, strict=True):
-        first, second = rp.offsets[key]
-        bars = [
-            (0.0, COLORS["initial"], "initial cart position"),
-            (first, COLORS["offset"], "offset $o_c$ after 1st impulse"),
-        ]
-        if abs(second - first) > 0.05:
-            bars.append((second, COLORS["new_offset"], "new offset $o_c$ after 2nd impulse"))
-        snapshot_panel(ax, run, bars=bars, xlim=(lo, hi))
-        ax.set_title(
-            f"{title}:  $o_c$ = {first:.2f} m, then {second:.2f} m", fontsize=10, loc="left"
-        )
-        ax.set_ylabel("height [m]")
-    _figure_legend(fig, axes[0])
-    axes[-1].set_xlabel("horizontal position [m]")
-    t1 = rp.impulse_times[1]
-    fig.suptitle(
-        "Fig. 4 — linear plant (51), pattern $(c_o, c_1, c_2) = (1, 0, 1)$, "
-        f"$d(t) = 0.6\\,\\delta(t) + 5\\,\\delta(t - {t1:g})$, $0 \\leq t \\leq 25$ s\n"
-        "snapshots 5 frames/s (darker = later)",
-        fontsize=11,
-    )
-    return fig
-
-
-def _impulse_lines(ax, times):
-    for tk in times:
-        ax.axvline(tk, color="0.5", lw=0.8, ls=":", zorder=0)
-
-
-def fig5(rp: Replanning) -> Figure:
-    """Fig. 5: θ(t) and x_c(t), optimal (blue) vs regulator (red), target (11) in black."""
-    fig = Figure(figsize=(11, 6.4), layout="constrained")
-    ax_th, ax_x = fig.subplots(2, 1, sharex=True)
-    tg = rp.target
-    for ax, j, name, unit in ((ax_th, 0, "θ", "rad"), (ax_x, 2, "$x_c$", "m")):
-        ax.plot(
-            tg.t,
-            tg.x[:, j],
-            color=COLORS["target"],
-            lw=1.2,
-            ls="--",
-            label="target (11) after the 1st impulse",
-        )
-        ax.plot(
-            rp.regulator.sim.t,
-            rp.regulator.sim.x[:, j],
-            color=COLORS["regulator"],
-            lw=1.4,
-            label="regulator, (Y, V) = (0, 0)",
-        )
-        ax.plot(
-            rp.optimal.sim.t,
-            rp.optimal.sim.x[:, j],
-            color=COLORS["optimal"],
-            lw=1.4,
-            label="optimal (Y, V)",
-        )
-        _impulse_lines(ax, rp.impulse_times)
-        ax.set_ylabel(f"{name} [{unit}]")
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 11)
+    >>> fig = time_responses(t, np.c_[t, -t], labels=["a", "b"], ylabel="x [m]")
+    >>> len(fig.axes)
+    2
+    """
+    signals = np.asarray(signals).reshape(len(t), -1)
+    k = signals.shape[1]
+    cols = np.unique(np.linspace(0, k - 1, min(k, max_panels)).round().astype(int))
+    fig = Figure(figsize=(8.5, 1.15 * len(cols) + 1.2), layout="constrained")
+    axes = fig.subplots(len(cols), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, j in zip(axes, cols, strict=True):
+        ax.plot(t, signals[:, j], color="tab:blue", lw=1.2, label="simulated")
+        for n, (ts, vals) in enumerate(targets):
+            vals = np.asarray(vals).reshape(len(ts), -1)
+            ax.plot(ts, vals[:, j], "k--", lw=0.9, label="steady state (11)" if n == 0 else None)
+        for te, _ in events:
+            ax.axvline(te, color="tab:red", lw=0.8, alpha=0.7)
+        ax.set_ylabel(labels[j], rotation=0, ha="right", va="center")
         ax.grid(alpha=0.3)
-    (o1, o2), (_, r2) = rp.offsets["optimal"], rp.offsets["regulator"]
-    ax_x.axhline(
-        o1,
-        color=COLORS["offset"],
-        lw=0.9,
-        ls="-.",
-        label=f"$o_c$ after the 1st impulse: {o1:.2f} m (regulator after the 2nd: {r2:.2f} m)",
+    for te, text in events:
+        axes[0].annotate(
+            text,
+            (te, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(3, 3),
+            textcoords="offset points",
+            fontsize=8,
+            color="tab:red",
+            va="bottom",
+        )
+    axes[0].legend(
+        loc="upper left", fontsize=8, ncols=2, bbox_to_anchor=(0.0, 1.55 if events else 1.3)
     )
-    ax_x.axhline(
-        o2,
-        color=COLORS["new_offset"],
-        lw=0.9,
-        ls="-.",
-        label=f"new $o_c$ of the optimal controller after the 2nd impulse: {o2:.2f} m",
-    )
-    handles, labels = ax_th.get_legend_handles_labels()
-    more = ax_x.get_legend_handles_labels()
-    fig.legend(
-        handles + more[0][-2:],
-        labels + more[1][-2:],
-        loc="outside lower center",
-        ncol=2,
-        fontsize=9,
-        frameon=False,
-    )
-    ax_x.set_xlabel("time t [s]")
-    ax_x.set_xlim(rp.optimal.sim.t[0], rp.optimal.sim.t[-1])
-    ax_th.set_title(
-        "Fig. 5 — linear plant (51), pattern (1, 0, 1), $\\hbar_x = 100$, "
-        "$d(t) = 0.6\\,\\delta(t) + 5\\,\\delta(t - 11)$ (impulses dotted)",
-        fontsize=11,
-    )
+    axes[-1].set_xlabel(xlabel)
+    if ylabel:
+        fig.supylabel(ylabel, fontsize=10)
+    if title:
+        fig.suptitle(title, fontsize=11)
     return fig
 
 
-def fig6(na: NonlinearAugmentation) -> Figure:
-    """Fig. 6: snapshot strips of the nonlinear plant, (i) linear (48) and (ii) with (54)."""
-    runs = (na.linear, na.hopf)
-    lo = min(_span(r)[0] for r in runs) - 1.5
-    hi = max(_span(r)[1] for r in runs) + 1.5
-    fig = Figure(figsize=_strip_size(lo, hi, na.linear.params.ell, 2), layout="constrained")
-    axes = fig.subplots(2, 1, sharex=True)
-    titles = (
-        "(i) linear optimal controller (48)",
-        f"(ii) nonlinear pattern generator (54): $\\mu_1 = 100$, $\\mu_2 = 0$, "
-        f"$a_o = {na.a_o:.3f}$, $v_o = 0$",
-    )
-    for ax, run, title in zip(axes, runs, titles, strict=True):
-        snapshot_panel(
-            ax, run, bars=[(0.0, COLORS["initial"], "initial cart position")], xlim=(lo, hi)
+def sweep_figure(result, *, title: str = "", cost_label: str = "optimal cost γ*") -> Figure:
+    """Cost against the swept parameter(s) of a :class:`~patterngen.SweepResult`.
+
+    One parameter: a line, refused points marked ✕ on the axis. Two or more: one line per
+    value of the other parameters (up to 8; more are shown as a scatter against the first).
+    A logarithmic grid gets a logarithmic axis; costs spanning over two decades a
+    logarithmic cost axis.
+    """
+    names = result.names
+    vals = np.array([r.values for r in result.rows], dtype=float).reshape(len(result.rows), -1)
+    cost = np.array([r.cost for r in result.rows], dtype=float)
+    ok = np.isfinite(cost)
+    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    ax = fig.subplots()
+    x = vals[:, 0]
+    others = [tuple(v) for v in vals[:, 1:]]
+    groups = list(dict.fromkeys(others))
+    if len(groups) <= 8:
+        for g in groups:
+            sel = np.array([o == g for o in others])
+            lab = ", ".join(
+                f"{n[:-1]} × {v:.3g}" if n.endswith("*") else f"{n} = {v:.3g}"
+                for n, v in zip(names[1:], g, strict=True)
+            )
+            m = sel & ok
+            ax.plot(x[m], cost[m], "o-", ms=3, lw=1.2, label=lab or None)
+    else:
+        sc = ax.scatter(x[ok], cost[ok], c=vals[ok, 1], s=12, cmap="viridis")
+        fig.colorbar(sc, ax=ax, label=names[1])
+    if (~ok).any():
+        lo = np.nanmin(cost) if ok.any() else 1.0
+        ax.plot(
+            x[~ok],
+            np.full((~ok).sum(), lo),
+            "x",
+            color="tab:red",
+            ms=7,
+            mew=1.5,
+            label=f"refused ({(~ok).sum()})",
         )
-        end = run.sim.stopped_at if run.sim.stopped else run.sim.t[-1]
-        ax.set_title(f"{title};  shown $0 \\leq t \\leq {end:.1f}$ s", fontsize=10, loc="left")
-        ax.set_ylabel("height [m]")
-    axes[-1].set_xlabel("horizontal position [m]")
-    _figure_legend(fig, axes[0])
-    fig.suptitle(
-        "Fig. 6 — nonlinear plant (50), pattern $(c_o, c_1, c_2) = (1, 1, 0)$, "
-        "$\\hbar_x = 100$, $d(t) = 0.6\\,\\delta(t) - 0.4\\,\\delta(t - 7)$, "
-        "$0 \\leq t \\leq 20$ s\nsnapshots 5 frames/s (darker = later)",
-        fontsize=11,
-    )
+    if result.parameters[0].log:
+        ax.set_xscale("log")
+    if ok.sum() > 1 and np.nanmin(cost[ok]) > 0 and np.nanmax(cost) / np.nanmin(cost[ok]) > 100:
+        ax.set_yscale("log")
+    ax.set_xlabel(f"{names[0][:-1]} scaled by" if names[0].endswith("*") else names[0])
+    ax.set_ylabel(cost_label)
+    ax.grid(alpha=0.3, which="both")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    ax.set_title(title or f"{len(result.rows)}-point sweep ({result.engine})", fontsize=10)
     return fig
 
 
-def fig7(na: NonlinearAugmentation) -> Figure:
-    """Fig. 7: θ(t), x_c(t) on the nonlinear plant: linear (green), with (54) (blue), target."""
-    fig = Figure(figsize=(11, 6.4), layout="constrained")
-    ax_th, ax_x = fig.subplots(2, 1, sharex=True)
-    tg, lin, hopf = na.target, na.linear.sim, na.hopf.sim
-    times = [tk for tk, _ in hopf.impulses]
-    for ax, j, name, unit in ((ax_th, 0, "θ", "rad"), (ax_x, 2, "$x_c$", "m")):
-        ax.plot(
-            tg.t,
-            tg.x[:, j],
-            color=COLORS["target"],
-            lw=1.1,
-            ls="--",
-            label="target (11) of (48) after the 1st impulse",
-        )
-        ax.plot(
-            lin.t,
-            lin.x[:, j],
-            color=COLORS["linear"],
-            lw=1.4,
-            label="(i) linear optimal controller (48)",
-        )
-        ax.plot(
-            hopf.t,
-            hopf.x[:, j],
-            color=COLORS["hopf"],
-            lw=1.4,
-            label="(ii) with nonlinear generator (54)",
-        )
-        if lin.stopped:
-            ax.plot(lin.t[-1], lin.x[-1, j], "x", color=COLORS["linear"], ms=9, mew=2)
-        _impulse_lines(ax, times)
-        ax.set_ylabel(f"{name} [{unit}]")
-        ax.grid(alpha=0.3)
-    for sign in (1, -1):
-        ax_th.axhline(
-            sign * na.a_o,
-            color="0.3",
-            lw=0.9,
-            ls=":",
-            label=f"prescribed amplitude $\\pm a_o = \\pm{na.a_o:.3f}$" if sign > 0 else None,
-        )
-    ax_th.set_ylim(-0.45, 0.45)
-    if lin.stopped:
-        ax_th.text(
-            lin.t[-1] - 0.25,
-            -0.42,
-            f"(i) falls: |θ| = π/2 at t = {lin.stopped_at:.1f} s (off scale)",
-            ha="right",
+def cost_comparison(costs: dict[str, float], *, title: str = "", unit: str = "") -> Figure:
+    """Bars of the transient cost of several controllers, values printed on the bars."""
+    fig = Figure(figsize=(5.5, 3.6), layout="constrained")
+    ax = fig.subplots()
+    names = list(costs)
+    v = [costs[n] for n in names]
+    bars = ax.bar(names, v, color=[COLORS.get(n, "tab:gray") for n in names])
+    for b, val in zip(bars, v, strict=True):
+        ax.annotate(
+            f"{val:.4g}",
+            (b.get_x() + b.get_width() / 2, val),
+            ha="center",
             va="bottom",
             fontsize=9,
-            color=COLORS["linear"],
-            bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8},
+            xytext=(0, 2),
+            textcoords="offset points",
         )
-    _figure_legend(fig, ax_th, ncol=2)
-    ax_x.set_xlabel("time t [s]")
-    ax_x.set_xlim(0.0, hopf.t[-1])
-    ax_th.set_title(
-        "Fig. 7 — nonlinear plant (50), pattern (1, 1, 0), $\\hbar_x = 100$, "
-        "$d(t) = 0.6\\,\\delta(t) - 0.4\\,\\delta(t - 7)$ (impulses dotted)",
-        fontsize=11,
-    )
+    ax.set_ylabel(f"transient cost γ = ‖F_s‖²₂ (H2){unit}")
+    ax.set_ylim(0, max(v) * 1.15)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, axis="y")
+    return fig
+
+
+def robustness_figure(result, *, title: str = "") -> Figure:
+    """Histograms of a :class:`~patterngen.RobustnessResult`: the transient cost (admissible
+    samples, nominal marked; omitted when none is admissible), the steady-state pattern
+    error, the pattern-mode drift and the pattern's growth (+) / decay (−) rate."""
+    cost = np.array([s.cost for s in result.samples], dtype=float)
+    err = np.array([s.pattern_error for s in result.samples], dtype=float)
+    drift = np.array([s.mode_drift for s in result.samples], dtype=float)
+    rate = np.array([s.pattern_rate for s in result.samples], dtype=float)
+    panels = [
+        (err, "steady-state pattern error (relative)", result.nominal_pattern_error, True),
+        (drift, "pattern-mode drift max|λ − eig Λ| [1/s]", None, True),
+        (rate, "pattern growth (+) / decay (−) rate [1/s]", 0.0, False),
+    ]
+    if np.isfinite(cost).any():
+        panels.insert(
+            0, (cost, "transient cost γ (admissible samples)", result.nominal_cost, False)
+        )
+    fig = Figure(figsize=(3.6 * len(panels), 3.6), layout="constrained")
+    axes = fig.subplots(1, len(panels))
+    for ax, (data, label, nominal, log) in zip(axes, panels, strict=True):
+        d = data[np.isfinite(data)]
+        bins = 25
+        if log and d.size and (d > 0).all() and d.max() / d.min() > 50:
+            bins = np.geomspace(d.min(), d.max(), 25)
+            ax.set_xscale("log")
+        ax.hist(d, bins=bins, color="tab:blue", alpha=0.8)
+        if nominal is not None and np.isfinite(nominal):
+            ax.axvline(nominal, color="k", ls="--", lw=1, label=f"nominal plant ({nominal:.2g})")
+            ax.legend(fontsize=8)
+        ax.set_xlabel(label, fontsize=9)
+        ax.set_ylabel("samples")
+        ax.grid(alpha=0.3)
+    note = "" if np.isfinite(cost).any() else " — γ undefined: no sample admissible (Def. 1)"
+    fig.suptitle((title or result.headline()) + note, fontsize=10)
     return fig

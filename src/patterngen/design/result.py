@@ -134,6 +134,75 @@ class DesignResult:
             out["p"] = xi @ self.pattern.Pi.T
         return out
 
+    def closed_loop(self):
+        """The closed loop as a named python-control ``StateSpace`` from w to (z, y, u[, p]).
+
+        Built by ``control.interconnect`` of :meth:`GeneralizedPlant.to_statespace` and
+        :attr:`controller`, connected by signal name (``u[l]`` from the controller into
+        the plant, ``y[k]`` from the plant into the controller). Inputs are ``w[i]``;
+        outputs ``z[i]``, ``y[k]``, ``u[l]`` and, when the plant has ``Cp``, ``p[j]``
+        (``p = Cp x + Dp u``); states ``x[i]`` of the plant, then the controller's own
+        (``xhat[i]``, ``xi[j]`` for (48)). Its A matrix is
+        :func:`patterngen.analysis.closed_loop`'s. For ``"state-feedback"`` the
+        measurement is the state (``y = x``, Corollary 1). Every python-control tool
+        applies: ``control.impulse_response(res.closed_loop(), T, input="w[0]")``,
+        ``control.bode_plot``, ``.poles()``.
+
+        Returns
+        -------
+        control.StateSpace
+            Named ``"closed loop"``; continuous time.
+
+        Examples
+        --------
+        >>> import patterngen as pg
+        >>> from patterngen.examples import double_integrator
+        >>> res = pg.design(*double_integrator())
+        >>> cl = res.closed_loop()
+        >>> cl.input_labels, cl.output_labels
+        (['w[0]', 'w[1]'], ['z[0]', 'z[1]', 'y[0]', 'u[0]', 'p[0]'])
+        >>> cl.state_labels
+        ['x[0]', 'x[1]', 'xhat[0]', 'xhat[1]', 'xi[0]']
+        """
+        import control
+
+        plant = self.plant
+        if self.method == "state-feedback":
+            from .state_feedback import state_feedback_plant
+
+            plant = state_feedback_plant(self.plant)
+        P = plant.to_statespace()
+        if plant.Cp is not None:  # append p = Cp x + Dp u to the plant's outputs
+            P = control.ss(
+                P.A,
+                P.B,
+                np.vstack([P.C, plant.Cp]),
+                np.vstack([P.D, np.hstack([np.zeros((plant.n_p, plant.n_w)), plant.Dp])]),
+                inputs=P.input_labels,
+                outputs=[*P.output_labels, *(f"p[{j}]" for j in range(plant.n_p))],
+                states=P.state_labels,
+                name="plant",
+            )
+        Kc = self.controller
+        ys = [f"y[{k}]" for k in range(plant.n_y)]
+        us = [f"u[{k}]" for k in range(plant.n_u)]
+        states = [str(s) for s in getattr(Kc, "state_labels", [])]
+        if len(states) != Kc.nstates or set(states) & set(P.state_labels):
+            states = [f"xK[{i}]" for i in range(Kc.nstates)]
+        K = control.ss(Kc.A, Kc.B, Kc.C, Kc.D, inputs=ys, outputs=us, states=states, name="K")
+        ws = [f"w[{i}]" for i in range(plant.n_w)]
+        zs = [f"z[{i}]" for i in range(plant.n_z)]
+        ps = [f"p[{j}]" for j in range(plant.n_p)]
+        return control.interconnect(
+            [P, K],
+            inplist=ws,
+            outlist=[*zs, *ys, *us, *ps],
+            inputs=ws,
+            outputs=[*zs, *ys, *us, *ps],
+            states=[*P.state_labels, *states],
+            name="closed loop",
+        )
+
     def summary(self) -> str:
         """A readable multi-line summary (what ``patterngen design`` prints)."""
         worst = max(self.residuals.values(), default=0.0)

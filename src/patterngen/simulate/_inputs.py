@@ -82,3 +82,12 @@ def initial_state(value, n: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(v)):
         raise NonFiniteError(f"{name} has a non-finite entry")
     return v
+
+
+def controller_state_names(controller, nk: int) -> tuple[str, ...]:
+    """The controller's state names (a StateSpace's ``state_labels``, a dict's ``"states"``),
+    or ``()`` when it has none of the right number."""
+    names = tuple(str(s) for s in getattr(controller, "state_labels", ()) or ())
+    if not names and isinstance(controller, dict):
+        names = tuple(str(s) for s in controller.get("states", ()) or ())
+    return names if len(names) == nk else ()

@@ -10,6 +10,8 @@ so the result is exact up to rounding, at any step size.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import scipy.linalg as sla
 
@@ -18,7 +20,7 @@ from ..analysis import check_admissible, closed_loop
 from ..errors import AdmissibilityError, DimensionError
 from ..pattern import TargetPattern
 from ..plant import GeneralizedPlant
-from ._inputs import GRID_RTOL, impulse_list, initial_state, time_grid
+from ._inputs import GRID_RTOL, controller_state_names, impulse_list, initial_state, time_grid
 from .result import Simulation, SteadyState
 
 __all__ = ["eigenvectors_48", "predict_steady_state", "simulate_linear"]
@@ -159,7 +161,7 @@ def simulate_linear(
     targets = ()
     if pattern is not None:
         Xcl, Ycl = _eigenvectors(plant, pattern, controller, X, eigenvectors, cl.A)
-        targets = _targets(pattern, Xcl[:n], Ycl, t, starts)
+        targets = _targets(pattern, Xcl[:n], Ycl, t, starts, cl.Cu @ Xcl)
     return Simulation(
         t=frozen(t),
         x=frozen(Z[:, :n]),
@@ -170,6 +172,10 @@ def simulate_linear(
         targets=targets,
         method="expm",
         message=f"exact discretization, {t.size} samples, {len(imps)} impulse(s)",
+        z=frozen(Z @ cl.C.T),  # z = C1 x + D1 u (regular part)
+        p=None if cl.H is None else frozen(Z @ cl.H.T),  # p = Cp x + Dp u
+        n_w=plant.n_w,
+        controller_states=controller_state_names(controller, N - n),
     )
 
 
@@ -236,6 +242,13 @@ def predict_steady_state(Lam, X, rho_o, t, *, t_k: float = 0.0) -> SteadyState:
     )
 
 
-def _targets(pattern, Xp, Ycl, t, starts) -> tuple[SteadyState, ...]:
-    """ρ_o = Y_cl x_cl(t_k⁺) per segment (eq. (7) from the state after the jump)."""
-    return tuple(predict_steady_state(pattern.Lam, Xp, Ycl @ zk, t, t_k=tk) for tk, zk in starts)
+def _targets(pattern, Xp, Ycl, t, starts, Xu) -> tuple[SteadyState, ...]:
+    """ρ_o = Y_cl x_cl(t_k⁺) per segment (eq. (7) from the state after the jump).
+
+    ``Xu = C_u X_cl`` maps ξ_o to the target input (U for (48)).
+    """
+    out = []
+    for tk, zk in starts:
+        ss = predict_steady_state(pattern.Lam, Xp, Ycl @ zk, t, t_k=tk)
+        out.append(dataclasses.replace(ss, u=frozen(ss.xi @ Xu.T)))
+    return tuple(out)

@@ -21,7 +21,7 @@ from ..errors import DimensionError, SimulationError
 from ..generators import GeneratorController
 from ..nonlinear_plant import NonlinearPlant
 from ..plant import GeneralizedPlant
-from ._inputs import GRID_RTOL, impulse_list, initial_state, time_grid
+from ._inputs import GRID_RTOL, controller_state_names, impulse_list, initial_state, time_grid
 from .result import Simulation
 
 __all__ = ["simulate_nonlinear"]
@@ -195,6 +195,8 @@ def simulate_nonlinear(
         method=f"solve_ivp:{method}",
         stopped_at=stopped_at,
         message=msg,
+        n_w=plant.n_w,
+        controller_states=controller_state_names(controller, nk),
     )
 
 

@@ -31,6 +31,9 @@ class SteadyState:
         The simulation's sample times with ``t ≥ t_k``.
     xi, x : (N_k, r), (N_k, n) ndarray
         ``ξ_o`` and the target plant state at those times.
+    u : (N_k, n_u) ndarray or None
+        The target control input ``u → C_u X_cl ξ_o`` (``= U ξ_o`` for (48)), when the
+        simulator knows the controller's part of ``X_cl`` (:func:`simulate_linear` does).
     """
 
     t_k: float
@@ -40,6 +43,7 @@ class SteadyState:
     t: np.ndarray
     xi: np.ndarray
     x: np.ndarray
+    u: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +75,14 @@ class Simulation:
         Time at which the ``stop`` event fired, if it did.
     message : str
         One line on how the simulation ended.
+    z, p : (N, n_z), (N, n_p) ndarray or None
+        Performance output ``z = C1 x + D1 u`` and pattern output ``p = Cp x + Dp u``
+        (regular parts), when the simulator knows them (:func:`simulate_linear`; ``p``
+        only for a plant with ``Cp``).
+    n_w : int or None
+        The size of the disturbance w (for the input labels of :meth:`to_timeresponse`).
+    controller_states : tuple of str
+        The controller's state names (e.g. ``xhat[0]``, ``xi[0]``), when it has them.
     """
 
     t: np.ndarray
@@ -83,6 +95,10 @@ class Simulation:
     method: str
     stopped_at: float | None = None
     message: str = ""
+    z: np.ndarray | None = None
+    p: np.ndarray | None = None
+    n_w: int | None = None
+    controller_states: tuple[str, ...] = ()
 
     @property
     def target(self) -> SteadyState | None:
@@ -93,6 +109,81 @@ class Simulation:
     def stopped(self) -> bool:
         """Whether a stop event ended the simulation early."""
         return self.stopped_at is not None
+
+    @property
+    def signals(self) -> dict[str, np.ndarray]:
+        """The sampled signals by name, in the column order of ``patterngen simulate``.
+
+        ``{"x[0]": ..., "xhat[0]": ..., "u[0]": ..., "y[0]": ..., "z[0]": ..., "p[0]": ...}``:
+        plant states, controller states, then u, y and (when known) z and p, each a
+        ``(N,)`` array.
+        """
+        out = dict(zip(self.state_labels, np.hstack([self.x, self.x_K]).T, strict=True))
+        for name, M in (("u", self.u), ("y", self.y), ("z", self.z), ("p", self.p)):
+            if M is not None:
+                out.update({f"{name}[{i}]": M[:, i] for i in range(M.shape[1])})
+        return out
+
+    @property
+    def state_labels(self) -> list[str]:
+        """``x[i]`` of the plant, then the controller's state names (``xK[i]`` if unnamed)."""
+        nk = self.x_K.shape[1]
+        ctrl = list(self.controller_states)
+        if len(ctrl) != nk or any(c.startswith("x[") for c in ctrl):
+            ctrl = [f"xK[{i}]" for i in range(nk)]
+        return [f"x[{i}]" for i in range(self.x.shape[1])] + ctrl
+
+    def to_timeresponse(self, *, title: str | None = None):
+        """This simulation as a python-control ``TimeResponseData``, with named signals.
+
+        The response is that of the closed loop of
+        :meth:`~patterngen.DesignResult.closed_loop`: outputs ``z[i]`` (when known),
+        ``y[k]``, ``u[l]``, ``p[j]`` (when known), states ``x[i]`` then the controller's
+        (:attr:`state_labels`), inputs ``w[i]``. The impulses ``w_o δ(t − t_k)`` are not
+        samples: the input samples are zero (they are kept in :attr:`impulses`) and
+        ``plot()`` draws the outputs only. ``.plot()``, ``resp.outputs["u[0]"]``,
+        ``resp.to_pandas()`` and the rest of python-control work on it.
+
+        Examples
+        --------
+        >>> import patterngen as pg
+        >>> from patterngen.examples import double_integrator
+        >>> from patterngen.simulate import simulate_linear
+        >>> plant, pattern, X, U = double_integrator()
+        >>> res = pg.design(plant, pattern, X=X, U=U)
+        >>> sim = simulate_linear(plant, res.controller, np.linspace(0, 10, 101),
+        ...                       impulses=[(0.0, [1.0, 0.0])])
+        >>> resp = sim.to_timeresponse()
+        >>> resp.output_labels
+        ['z[0]', 'z[1]', 'y[0]', 'u[0]', 'p[0]']
+        >>> resp.outputs["y[0]"].shape, resp.state_labels[2]
+        ((101,), 'xhat[0]')
+        """
+        import control
+
+        outs, labels = [], []
+        for name, M in (("z", self.z), ("y", self.y), ("u", self.u), ("p", self.p)):
+            if M is not None:
+                outs.append(M)
+                labels += [f"{name}[{i}]" for i in range(M.shape[1])]
+        n_w = self.n_w
+        if n_w is None:
+            n_w = self.impulses[0][1].size if self.impulses else 0
+        inputs = np.zeros((n_w, self.t.size)) if n_w else None
+        return control.TimeResponseData(
+            self.t,
+            np.hstack(outs).T,
+            np.hstack([self.x, self.x_K]).T,
+            inputs,
+            issiso=False,
+            output_labels=labels,
+            state_labels=self.state_labels,
+            input_labels=[f"w[{i}]" for i in range(n_w)] if n_w else None,
+            title=title or f"closed-loop response ({self.method})",
+            sysname="closed loop",
+            plot_inputs=False,
+            message=self.message,
+        )
 
     def window(self, t_from: float, t_to: float | None = None) -> np.ndarray:
         """Boolean mask of the samples with ``t_from ≤ t ≤ t_to``."""

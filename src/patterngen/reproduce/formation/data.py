@@ -30,16 +30,17 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..design import DesignResult, baseline, design
-from ..design.h2 import riccati_pair
-from ..parallel import RobustnessResult, SweepResult, open_engine, robustness, sweep
-from ..simulate import Simulation, simulate_linear
-from ..systems import formation as fm
+from ...design import DesignResult, baseline, design
+from ...design.h2 import riccati_pair
+from ...parallel import RobustnessResult, SweepResult, open_engine, robustness, sweep
+from ...simulate import Simulation, simulate_linear
+from ...systems import formation as fm
 
 __all__ = [
     "FormationDemo",
     "Rephasing",
     "Scaling",
+    "mass_sampler",
     "rephasing",
     "run",
     "scaling",

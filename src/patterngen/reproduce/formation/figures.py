@@ -1,6 +1,6 @@
-"""The figures of ``patterngen demo formation``, drawn from :mod:`.formation`'s data.
+"""The figures of ``patterngen demo formation``, drawn from :mod:`.data`.
 
-Generic panels come from :mod:`patterngen.plotting_common`; only the wave snapshots and
+Generic panels come from :mod:`patterngen.plotting`; only the wave snapshots and
 the scaling plot are formation-specific. Each function returns a matplotlib Figure.
 """
 
@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .. import plotting_common as pc
-from .formation import FormationDemo
+from ... import plotting as pc
+from .data import FormationDemo
 
 __all__ = ["figures"]
 

@@ -21,8 +21,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
-from .plotting import CART, COLORS, MASS
-from .reproduce.cart_pendulum import FPS, NonlinearAugmentation
+from .data import FPS, NonlinearAugmentation
+from .figures import CART, COLORS, MASS
 
 __all__ = ["Frames", "fig6_7_animation"]
 

@@ -24,10 +24,10 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..design import DesignResult, design
-from ..design.controller import controller_48
-from ..generators import HopfBlock, PatternGenerator, RateBlock, augment
-from ..simulate import (
+from ...design import DesignResult, design
+from ...design.controller import controller_48
+from ...generators import HopfBlock, PatternGenerator, RateBlock, augment
+from ...simulate import (
     Simulation,
     SteadyState,
     eigenvectors_48,
@@ -35,8 +35,8 @@ from ..simulate import (
     simulate_linear,
     simulate_nonlinear,
 )
-from ..systems import cart_pendulum as cp
-from ..systems import cart_pendulum_nonlinear as cpn
+from ...systems import cart_pendulum as cp
+from ...systems import cart_pendulum_nonlinear as cpn
 
 __all__ = [
     "FPS",

@@ -1,0 +1,42 @@
+"""The cart–pendulum of Section V: the experiments, their figures and their animation.
+
+* :mod:`.data` — the experiments behind Figs. 3–7 (designs, simulations, the numbers the
+  paper states), re-exported here: ``from patterngen.reproduce import cart_pendulum as
+  rc; rc.fig3()`` returns the *data* of Fig. 3;
+* :mod:`.figures` — Figs. 3–7 drawn from that data (matplotlib), built on the generic
+  :mod:`patterngen.plotting`;
+* :mod:`.animation` — the Fig. 6/7 scenario as frames for ``fig6_7.gif``.
+
+Importing this package does not import matplotlib; :mod:`.figures` and :mod:`.animation`
+do.
+"""
+
+from .data import (
+    FPS,
+    ROMAN,
+    Fig3,
+    NonlinearAugmentation,
+    Replanning,
+    Run,
+    fig3,
+    measured_offset,
+    nonlinear_augmentation,
+    replanning,
+    summary,
+    theta_amplitude,
+)
+
+__all__ = [
+    "FPS",
+    "ROMAN",
+    "Fig3",
+    "NonlinearAugmentation",
+    "Replanning",
+    "Run",
+    "fig3",
+    "measured_offset",
+    "nonlinear_augmentation",
+    "replanning",
+    "summary",
+    "theta_amplitude",
+]
