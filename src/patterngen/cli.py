@@ -1,14 +1,19 @@
 """The ``patterngen`` command line: the only module that reads files or prints.
 
     patterngen design SPEC [--method riccati|lmi|state-feedback] [--verify structure|full] [--json]
-    patterngen design SPEC --baseline regulator|separation [--json]
-    patterngen cost SPEC --controller CTRL.json [--json]
+                      [--save K.json|K.mat|K.npz]
+    patterngen design SPEC --baseline regulator|separation [--json] [--save FILE]
+    patterngen cost SPEC --controller K.json|K.mat|K.npz [--json]
+    patterngen simulate SPEC [--controller FILE] --impulse T:W1,W2,... [--impulse ...]
+                        --t-end T [--dt DT] --out DIR
     patterngen check SPEC
     patterngen demo [cart-pendulum | double-integrator] [--out DIR]
     patterngen demo formation [--agents N] [--out DIR]
     patterngen sweep SPEC --set PATH=GRID [--set ...] [--workers K | --scheduler ADDR]
                      --out DIR [--json]
 
+A SPEC is a JSON, TOML or MATLAB ``.mat`` file (keys: :mod:`patterngen.spec`); saved
+designs and controllers are JSON, ``.mat`` or ``.npz`` (:mod:`patterngen.exchange`).
 Every error is one line ``error: ...`` on stderr and exit status 2, never a traceback
 (set ``PATTERNGEN_DEBUG=1`` to see one).
 """
@@ -29,14 +34,22 @@ import numpy as np
 from . import __version__
 from .analysis import transient_cost
 from .cli_demo import add_demo_parser
-from .cli_output import UsageError
+from .cli_output import UsageError, write_atomic
+from .cli_simulate import add_simulate_parser
 from .cli_sweep import add_sweep_parser
 from .design import METHODS, DesignResult, baseline, design
 from .design.baselines import KINDS as BASELINES
 from .errors import DimensionError, PatterngenError
+from .exchange import (
+    controller_from_bytes,
+    controller_json,
+    design_to_bytes,
+    format_of,
+    spec_mapping_from_mat,
+)
 from .spec import Spec, spec_from_mapping
 
-__all__ = ["load_spec", "main"]
+__all__ = ["build_parser", "load_spec", "main", "read_controller", "result_to_json"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -45,14 +58,39 @@ class _Parser(argparse.ArgumentParser):
 
 
 def load_spec(path: str | Path) -> Spec:
-    """Read a JSON or TOML design spec (keys: :mod:`patterngen.spec`) into a :class:`Spec`."""
+    """Read a JSON, TOML or ``.mat`` design spec (keys: :mod:`patterngen.spec`) into a Spec."""
     return spec_from_mapping(_read_mapping(path, "SPEC"), source=f"SPEC {path}")
+
+
+def _read_bytes(path, what: str) -> bytes:
+    try:
+        return Path(path).read_bytes()
+    except OSError as e:
+        raise DimensionError(f"cannot read {what} file {path}: {e.strerror or e}") from e
+
+
+def read_controller(path: str | Path) -> dict:
+    """A controller ``{A, B, C, D[, states]}`` from a ``.json`` (or ``.toml``), ``.mat`` or
+    ``.npz`` file, such as ``patterngen design --save`` writes (:mod:`patterngen.exchange`).
+    Any other suffix is read as JSON."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".toml":
+        return _read_mapping(path, "controller")
+    fmt = suffix[1:] if suffix in (".mat", ".npz") else "json"
+    return controller_from_bytes(_read_bytes(path, "controller"), fmt, f"controller file {path}")
 
 
 def _read_mapping(path, what: str) -> dict:
     p = Path(path)
+    if p.suffix.lower() == ".mat":
+        return spec_mapping_from_mat(_read_bytes(path, what), f"{what} {path}")
     try:
         text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise DimensionError(
+            f"{what} file {path} is not text (a JSON or TOML file; a MATLAB spec needs the "
+            "suffix .mat)"
+        ) from e
     except OSError as e:
         raise DimensionError(f"cannot read {what} file {path}: {e.strerror or e}") from e
     try:
@@ -71,7 +109,6 @@ def _matrix(M) -> list:
 
 def result_to_json(res: DesignResult) -> dict:
     """The ``--json`` object of ``patterngen design``."""
-    C = res.controller
     out = {
         "method": res.method,
         "cost": res.cost,
@@ -84,13 +121,7 @@ def result_to_json(res: DesignResult) -> dict:
         "W": _matrix(res.W),
         "Z": _matrix(res.Z),
         "Vtilde": _matrix(res.Vtilde),
-        "controller": {
-            "A": _matrix(C.A),
-            "B": _matrix(C.B),
-            "C": _matrix(C.C),
-            "D": _matrix(C.D),
-            "states": list(C.state_labels),
-        },
+        "controller": controller_json(res),  # also what `--save K.json` writes
         "closed_loop_poles": [[float(z.real), float(z.imag)] for z in res.closed_loop_poles],
         "residuals": {k: float(v) for k, v in res.residuals.items()},
         "verification": res.verification,
@@ -134,23 +165,31 @@ def _cmd_design(args) -> int:
             f"--baseline {args.baseline} cannot be combined with --method {args.method}: "
             "a baseline is a fixed (non-optimal) controller of the form (48)"
         )
+    fmt = None if args.save is None else format_of(args.save, "--save")  # before any work
     spec = load_spec(args.spec)
     plant, pattern, X, U = spec.plant, spec.pattern, spec.X, spec.U
     if args.baseline is not None:
         res = baseline(plant, pattern, X=X, U=U, kind=args.baseline, verify=args.verify)
     else:
         res = design(plant, pattern, X=X, U=U, method=args.method, verify=args.verify, xu=args.xu)
+    if fmt is not None:
+        try:
+            write_atomic(Path(args.save), design_to_bytes(res, fmt))
+        except OSError as e:
+            raise OSError(f"--save {args.save}: cannot write it ({e.strerror or e})") from e
     if args.json:
         print(json.dumps(result_to_json(res)))
     else:
         print(res.summary())
+    if fmt is not None:
+        print(f"wrote {args.save} ({fmt})", file=sys.stderr)
     return 0
 
 
 def _cmd_cost(args) -> int:
     spec = load_spec(args.spec)
     plant, pattern, X = spec.plant, spec.pattern, spec.X
-    ctrl = _read_mapping(args.controller, "controller")
+    ctrl = read_controller(args.controller)
     tc = transient_cost(plant, pattern, ctrl, X=X)
     finite = tc.cost is not None and math.isfinite(tc.cost)
     out = {
@@ -187,7 +226,8 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("design", help="design the optimal controller for a SPEC file")
     d.add_argument(
         "spec",
-        help="JSON or TOML file with A, B1, B2, C1, D1, C2, D2, Lam and either X, U or Cp, Dp, Pi",
+        help="JSON, TOML or .mat file: the plant (A, B1, B2, C1, D1, C2, D2, or the LQG "
+        "weights A, B, C, Q, R, QN, RN), the pattern (Lam or a named pattern) and X, U or Cp, Pi",
     )
     d.add_argument(
         "--method",
@@ -211,15 +251,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     d.add_argument("--verify", default="structure", choices=("structure", "full"))
     d.add_argument("--json", action="store_true", help="print one JSON object")
+    d.add_argument(
+        "--save",
+        metavar="FILE",
+        help="also write the design to FILE: .json (the controller object of --json), .mat "
+        "(MATLAB: A, B, C, D, X, U, Y, V, K, F, Lam, cost, names) or .npz (the same arrays)",
+    )
     d.set_defaults(func=_cmd_design)
     c = sub.add_parser("cost", help="transient cost of a given controller")
     c.add_argument("spec")
-    c.add_argument("--controller", required=True, help="JSON file with A, B, C, D (y to u)")
+    c.add_argument(
+        "--controller",
+        required=True,
+        metavar="FILE",
+        help="the controller A, B, C, D (y to u): .json, .mat or .npz, e.g. from design --save",
+    )
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_cmd_cost)
     k = sub.add_parser("check", help="report which of Assumptions 2 and 3 hold")
     k.add_argument("spec")
     k.set_defaults(func=_cmd_check)
+    add_simulate_parser(sub)
     add_sweep_parser(sub)
     add_demo_parser(sub)
     return parser

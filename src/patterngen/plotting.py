@@ -19,7 +19,9 @@ __all__ = [
     "cost_comparison",
     "figure_legend",
     "mark_impulses",
+    "response_figure",
     "robustness_figure",
+    "simulation_figure",
     "sweep_figure",
     "time_responses",
 ]
@@ -224,3 +226,98 @@ def robustness_figure(result, *, title: str = "") -> Figure:
     note = "" if np.isfinite(cost).any() else " — γ undefined: no sample admissible (Def. 1)"
     fig.suptitle((title or result.headline()) + note, fontsize=10)
     return fig
+
+
+def response_figure(
+    t: np.ndarray,
+    groups: Sequence[tuple],
+    *,
+    impulses: Sequence[float] = (),
+    title: str = "",
+    xlabel: str = "time t [s]",
+    max_legend: int = 10,
+) -> Figure:
+    """Groups of signals against time, one panel per group, steady states dashed.
+
+    Parameters
+    ----------
+    t : (T,) ndarray
+    groups : sequence of ``(ylabel, values, labels, segments)``
+        ``values`` of shape ``(T, k)`` with ``k`` signal ``labels``, drawn in one panel
+        in distinct colours; ``segments`` is a sequence of ``(t_seg, values_seg)`` (the
+        predicted steady state (11) of each impulse, until the next), drawn dashed in the
+        signal's colour.
+    impulses : sequence of float
+        Impulse times, marked by dotted vertical lines.
+    title, xlabel : str
+    max_legend : int
+        Legend entries per panel (further signals are drawn but not listed).
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 11)
+    >>> fig = response_figure(t, [("y", np.c_[t], ["y[0]"], [(t, np.c_[0 * t])])])
+    >>> len(fig.axes)
+    1
+    """
+    fig = Figure(figsize=(8.5, 2.3 * len(groups) + 1.0), layout="constrained")
+    axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
+    cycle = [f"C{k}" for k in range(10)]
+    for ax, (ylabel, values, labels, segments) in zip(axes, groups, strict=True):
+        values = np.asarray(values).reshape(len(t), -1)
+        for j in range(values.shape[1]):
+            color = cycle[j % len(cycle)]
+            ax.plot(
+                t, values[:, j], color=color, lw=1.3, label=labels[j] if j < max_legend else None
+            )
+            for ts, vals in segments:
+                vals = np.asarray(vals).reshape(len(ts), -1)
+                ax.plot(ts, vals[:, j], color=color, lw=1.0, ls="--", alpha=0.9)
+        if any(len(ts) for ts, _ in segments):
+            ax.plot([], [], color="0.2", lw=1.0, ls="--", label="steady state (11)")
+        if len(impulses) and ax is axes[0]:
+            ax.plot([], [], color="0.5", lw=0.8, ls=":", label="impulse")
+        mark_impulses(ax, impulses)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right", ncols=min(4, values.shape[1] + 1))
+    axes[-1].set_xlabel(xlabel)
+    axes[-1].set_xlim(t[0], t[-1])
+    if title:
+        fig.suptitle(title, fontsize=11)
+    return fig
+
+
+def simulation_figure(sim, plant, *, title: str = "") -> Figure:
+    """The outputs and inputs of a linear simulation, with the steady state (11) dashed.
+
+    Panels: the pattern output p (when the plant has ``Cp``), the measured output y and
+    the control input u of ``sim`` (a :class:`~patterngen.simulate.Simulation` of
+    ``plant``); the predicted steady state of every segment (``sim.targets``, from
+    :func:`~patterngen.simulate.simulate_linear` with ``pattern=``) until the next
+    impulse, dashed; impulse times dotted. This is the ``response.png`` of ``patterngen
+    simulate``.
+    """
+    t = sim.t
+    ends = [seg.t_k for seg in sim.targets[1:]] + [np.inf]
+    segs: dict[str, list] = {"p": [], "y": [], "u": []}
+    for seg, end in zip(sim.targets, ends, strict=True):
+        keep = seg.t < end
+        ts, xs = seg.t[keep], seg.x[keep]
+        us = None if seg.u is None else seg.u[keep]
+        segs["y"].append((ts, xs @ plant.C2.T))  # y = C2 x between impulses (w = 0)
+        if us is not None:
+            segs["u"].append((ts, us))
+            if plant.Cp is not None:
+                segs["p"].append((ts, xs @ plant.Cp.T + us @ plant.Dp.T))  # p = Cp x + Dp u
+    groups = []
+    if sim.p is not None:
+        groups.append(("pattern output p", sim.p, _names("p", sim.p), segs["p"]))
+    groups.append(("measured output y", sim.y, _names("y", sim.y), segs["y"]))
+    groups.append(("control input u", sim.u, _names("u", sim.u), segs["u"]))
+    impulses = [tk for tk, _ in sim.impulses]
+    return response_figure(t, groups, impulses=impulses, title=title)
+
+
+def _names(prefix: str, values: np.ndarray) -> list[str]:
+    return [f"{prefix}[{i}]" for i in range(np.asarray(values).shape[1])]
