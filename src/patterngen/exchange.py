@@ -182,9 +182,7 @@ def controller_from_bytes(data: bytes, fmt: str, source: str = "controller") -> 
         raise DimensionError(f"unknown format {fmt!r}; use one of {list(FORMATS)}")
     missing = [k for k in "ABCD" if k not in mats]
     if missing:
-        raise DimensionError(
-            f"{source} is missing the controller matrices {missing} (needs A, B, C, D)"
-        )
+        raise DimensionError(f"{source} is missing the matrices {missing} (needs A, B, C, D)")
     out = {k: mats[k] for k in "ABCD"}
     if "states" in mats:
         states = mats["states"]
@@ -199,8 +197,11 @@ def _loadmat(data: bytes, source: str) -> dict:
 
     try:
         raw = scipy.io.loadmat(io.BytesIO(data))
-    except (ValueError, TypeError, OSError, NotImplementedError) as e:
-        # MATLAB 7.3 files are HDF5 (NotImplementedError): save with -v7 or older
+    except NotImplementedError as e:  # MATLAB 7.3 files are HDF5
+        raise DimensionError(
+            f"{source} is a MATLAB v7.3 (HDF5) file; save it with save(..., '-v7')"
+        ) from e
+    except Exception as e:  # a corrupt file: scipy's parser raises many kinds (IndexError, …)
         raise DimensionError(f"{source} is not a readable MATLAB file: {e}") from e
     return {k: v for k, v in raw.items() if not (k.startswith("__") and k.endswith("__"))}
 

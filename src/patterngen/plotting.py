@@ -299,7 +299,7 @@ def simulation_figure(sim, plant, *, title: str = "") -> Figure:
     simulate``.
     """
     t = sim.t
-    ends = [seg.t_k for seg in sim.targets[1:]] + [np.inf]
+    ends = [seg.t_k for seg in sim.targets[1:]] + [np.inf] * bool(sim.targets)
     segs: dict[str, list] = {"p": [], "y": [], "u": []}
     for seg, end in zip(sim.targets, ends, strict=True):
         keep = seg.t < end
