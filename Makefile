@@ -4,14 +4,15 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test test-explore soak demo lint format bench clean
+.PHONY: setup test test-explore soak demo docs docs-clean lint format bench clean
 
 setup: $(STAMP)
 
+# --quiet hides pip's progress; PIP_DISABLE_PIP_VERSION_CHECK its "new release" notice
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[lmi,test,fast,sweep]'
+	PIP_DISABLE_PIP_VERSION_CHECK=1 $(BIN)/python -m pip install --quiet --upgrade pip
+	PIP_DISABLE_PIP_VERSION_CHECK=1 $(BIN)/python -m pip install --quiet -e '.[lmi,test,fast,sweep,docs]'
 	touch $(STAMP)
 
 test: setup
@@ -24,6 +25,14 @@ test-explore: setup
 # ≥ 10⁴ random problems, each returned cost checked independently; counts → RESULTS.md
 soak: setup
 	$(BIN)/python -m benchmarks.soak $(SOAK_ARGS)
+
+# the documentation site: Sphinx, warnings as errors, the gallery (examples/) executed
+docs: setup
+	MPLBACKEND=Agg $(BIN)/python -m sphinx -W --keep-going -b html -q docs docs/_build/html
+	@echo "docs: open docs/_build/html/index.html"
+
+docs-clean:
+	rm -rf docs/_build docs/auto_examples docs/api/generated docs/_generated
 
 demo: setup
 	$(BIN)/patterngen demo cart-pendulum --out demo-out
@@ -41,5 +50,5 @@ bench: setup
 	$(BIN)/python -m pip install --quiet -e '.[bench]'
 	$(BIN)/python -m benchmarks $(BENCH_ARGS)
 
-clean:
+clean: docs-clean
 	rm -rf $(VENV) .pytest_cache .hypothesis .ruff_cache src/*.egg-info

@@ -52,9 +52,7 @@ t = np.linspace(0.0, 20.0, 2001)
 w0 = np.ones(plant.n_w)
 fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
 for col, (name, res) in enumerate((("min-norm (X, U)", mn), ("optimal (X, U)", best))):
-    sim = simulate_linear(
-        plant, res.controller, t, impulses=[(0.0, w0)], pattern=pattern, X=res.X
-    )
+    sim = simulate_linear(plant, res.controller, t, impulses=[(0.0, w0)], pattern=pattern, X=res.X)
     target = sim.targets[0]
     ax = axes[0, col]
     ax.plot(t, sim.x[:, 0], label="cart 1 (p)")

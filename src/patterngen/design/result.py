@@ -64,7 +64,7 @@ class DesignResult:
         Route-specific numbers, e.g. ``cost_dual``, ``lmi_gap``, or ``cost_h2`` (the
         standard H2 cost ϱ(0, 0), the scale against which cost errors are measured).
     accuracy : float
-        A bound on |cost − true cost of the returned controller| / |cost|, relative to
+        A bound on ``|cost − true cost of the returned controller| / |cost|``, relative to
         the cost itself (:mod:`patterngen.design.accuracy`; an absolute floor
         1e-12·ϱ(0, 0), which matters only where γ* = 0 is possible). Above 1e-6, or for
         a cost that is zero to working accuracy, the design issued a ConditioningWarning.

@@ -46,7 +46,7 @@ __all__ = [
 #: The parameters (53), the default of every function here.
 PAPER = CartPendulum()
 
-#: The pendulum counts as fallen when |θ| reaches π/2 (the rod is horizontal).
+#: The pendulum counts as fallen when ``|θ|`` reaches π/2 (the rod is horizontal).
 FALL_ANGLE = np.pi / 2
 
 
@@ -137,7 +137,7 @@ def point_mass_position(x_c, theta, p: CartPendulum = PAPER):
 
 
 def fall_event(t: float, x) -> float:
-    """Zero when |θ| reaches :data:`FALL_ANGLE`; pass as ``stop=`` to stop a simulation."""
+    """Zero when ``|θ|`` reaches :data:`FALL_ANGLE`; pass as ``stop=`` to stop a simulation."""
     return FALL_ANGLE - abs(float(x[0]))
 
 

@@ -1,4 +1,4 @@
-"""Figures 3–7 of Section V from the data of :mod:`.data`.
+"""Figures 3–7 of Section V from the data of :mod:`patterngen.reproduce.cart_pendulum.data`.
 
 Every function returns a ``matplotlib.figure.Figure`` built with the object-oriented API
 (no pyplot, no global backend); the caller saves it (the CLI writes PNG files). A

@@ -1,4 +1,4 @@
-"""The figures of ``patterngen demo formation``, drawn from :mod:`.data`.
+"""The figures of ``patterngen demo formation``, from :mod:`patterngen.reproduce.formation.data`.
 
 Generic panels come from :mod:`patterngen.plotting`; only the wave snapshots and
 the scaling plot are formation-specific. Each function returns a matplotlib Figure.
