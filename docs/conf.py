@@ -41,7 +41,6 @@ default_role = "code"  # `x` in a docstring is code, as numpydoc docstrings mean
 
 # -- API reference ----------------------------------------------------------------------
 autosummary_generate = True
-autodoc_default_options = {"members": False}
 autodoc_typehints = "none"  # the numpydoc "Parameters" sections carry the types and shapes
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False

@@ -1,4 +1,4 @@
-"""The ``patterngen`` command line: the only module that reads files or prints.
+"""The ``patterngen`` command line; with ``cli_*`` the only modules that read files or print.
 
     patterngen design SPEC [--method riccati|lmi|state-feedback] [--verify structure|full] [--json]
                       [--save K.json|K.mat|K.npz]
