@@ -36,7 +36,6 @@ extensions = [
 
 exclude_patterns = ["_build", "auto_examples/*.ipynb", "auto_examples/*.py", "**.zip"]
 templates_path = ["_templates"]
-html_static_path = ["_static"]
 default_role = "code"  # `x` in a docstring is code, as numpydoc docstrings mean it
 
 # -- API reference ----------------------------------------------------------------------
