@@ -245,9 +245,14 @@ def figure(cmp: Comparison):
     ax1.legend(fontsize=8)
     ax2.set_title("pattern frequency error |ω̂ − ω|/ω (optimum: 0)", fontsize=10)
     ax3.set_title("pattern modes' |ln|λ̂||/T [1/s] (optimum: 0)", fontsize=10)
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
     for ax in (ax1, ax2, ax3):
         ax.set_xlabel("sampling period T [ms]")
         ax.grid(True, which="both", alpha=0.3)
+        ax.set_xticks(T)  # the periods themselves, as plain numbers
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
     return fig
 
 
