@@ -98,13 +98,13 @@ def test_theory_page_covers_the_papers_objects():
 def test_gallery_has_the_required_examples_each_with_a_figure():
     examples = sorted((ROOT / "examples").glob("plot_*.py"))
     names = {p.stem for p in examples}
-    assert {"plot_own_plant", "plot_problem1", "plot_cart_pendulum", "plot_hopf_generator",
-            "plot_formation", "plot_sweep", "plot_robustness"} <= names  # fmt: skip
+    required = {"plot_own_plant", "plot_problem1", "plot_cart_pendulum", "plot_hopf_generator",
+                "plot_formation", "plot_sweep", "plot_robustness", "plot_sampled_data"}  # fmt: skip
+    assert required <= names
     for p in examples:
         src = p.read_text(encoding="utf-8")
         assert src.startswith('"""\n'), p.name  # the sphinx-gallery header
         assert ("plt.show()" in src and "plt.figure(" in src) or "plt.subplots(" in src, p.name
-    assert "sampled-data" in (ROOT / "examples" / "README.rst").read_text(encoding="utf-8")
 
 
 def _python_blocks(rst_or_md: str) -> list[str]:
