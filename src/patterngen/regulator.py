@@ -60,7 +60,7 @@ FEASIBILITY_RTOL = 1e-8
 KRON_MAX = 3000
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class RegulatorSolutionSet:
     """Every solution of the regulator equation (9): ``(X, U) + span(basis)``.
 
@@ -92,6 +92,13 @@ class RegulatorSolutionSet:
     def dimension(self) -> int:
         """Dimension of the (affine) solution set."""
         return self.X_basis.shape[0]
+
+    def __repr__(self) -> str:
+        n, r = self.X.shape
+        return (
+            f"RegulatorSolutionSet(n={n}, r={r}, dimension={self.dimension}, "
+            f"residual={self.residual:.1e}, method={self.method!r})"
+        )
 
     def point(self, coefficients) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(X, U) + Σ_k c_k (X_k, U_k)``."""

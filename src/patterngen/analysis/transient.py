@@ -44,7 +44,7 @@ STABILITY_FACTOR = 10.0
 RANK_COND_MAX = 1e9
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class AdmissibilityReport:
     """The outcome of the admissibility test (3) for one controller.
 
@@ -80,8 +80,15 @@ class AdmissibilityReport:
     transient_eigenvalues: np.ndarray
     rounding_bound: float = float("nan")
 
+    def __repr__(self) -> str:
+        why = f", condition={self.condition!r}, reason={self.reason!r}" if self.reason else ""
+        return (
+            f"AdmissibilityReport(admissible={self.admissible}{why}, "
+            f"rounding_bound={self.rounding_bound:.1e})"
+        )
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, repr=False)
 class TransientCost:
     """γ(K̊) = ‖𝔉_s‖²₂ of (5), or why it is undefined or infinite.
 
@@ -114,6 +121,12 @@ class TransientCost:
     def admissible(self) -> bool:
         """Whether the controller is admissible (Definition 1)."""
         return self.admissibility.admissible
+
+    def __repr__(self) -> str:
+        cost = "None" if self.cost is None else f"{self.cost:.10g}"
+        why = f", reason={self.reason!r}" if self.reason else ""
+        rb = self.admissibility.rounding_bound
+        return f"TransientCost(cost={cost}, admissible={self.admissible}{why}, bound={rb:.1e})"
 
 
 def check_admissible(

@@ -13,7 +13,7 @@ from ..plant import GeneralizedPlant
 __all__ = ["DesignResult"]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class DesignResult:
     """A verified pattern-generation controller and everything the theory says about it.
 
@@ -215,6 +215,19 @@ class DesignResult:
             states=[*P.state_labels, *states],
             name="closed loop",
         )
+
+    def __repr__(self) -> str:
+        return (
+            f"DesignResult(method={self.method!r}, cost={self.cost:.10g}, "
+            f"accuracy={self.accuracy:.1e}, n={self.plant.n}, r={self.pattern.r}, "
+            f"dt={self.plant.dt!r})"
+        )
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def _repr_pretty_(self, printer, cycle) -> None:  # IPython / Jupyter: the summary
+        printer.text(self.summary() if not cycle else repr(self))
 
     def summary(self) -> str:
         """A readable multi-line summary (what ``patterngen design`` prints)."""
