@@ -71,6 +71,10 @@ def main(argv=None) -> int:
     )
     step("LMI refusals and gaps", lambda: _optional("benchmarks.bench_lmi_refusals", "table"))
     step(
+        "Problem 1 (xu='optimal') against the min-norm (X, U) and a 64-start reference",
+        lambda: _optional("benchmarks.bench_problem1", "table", 40 if not args.quick else 10),
+    )
+    step(
         "Linear closed-loop simulation against python-control's forced_response",
         lambda: _optional("benchmarks.bench_sim", "table"),
     )
@@ -139,7 +143,17 @@ def _write(path: Path, head, sections, exps, plot, elapsed, args):
         lines += ["## Fitted scaling exponents (n ≥ 200)", ""]
         lines += [f"* {k}: t ∝ n^{v:.2f}" for k, v in exps.items()]
         lines += ["", f"![scaling]({plot})", ""]
-    path.write_text("\n".join(lines))
+    soak = _soak_block(path)  # `make soak` writes its own section; keep it
+    path.write_text("\n".join(lines) + (f"\n{soak}\n" if soak else ""))
+
+
+def _soak_block(path: Path) -> str:
+    from .soak import BEGIN, END
+
+    old = path.read_text() if path.exists() else ""
+    if BEGIN in old and END in old:
+        return old[old.index(BEGIN) : old.index(END) + len(END)]
+    return ""
 
 
 if __name__ == "__main__":
