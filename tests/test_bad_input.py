@@ -170,3 +170,31 @@ def test_errors_are_builtin_subclasses():
     assert issubclass(pg.AssumptionError, ValueError)
     assert issubclass(pg.RiccatiError, np.linalg.LinAlgError)
     assert issubclass(pg.VerificationError, np.linalg.LinAlgError)
+
+
+def test_assumption_3i_is_checked_when_the_riccati_equations_fail():
+    """An unobservable mode of (C1, A) on the imaginary axis: no stabilizing 𝒫, and the
+    error names 3(i) and the mode; an unobservable *unstable* mode off the axis leaves the
+    stabilizing solution intact, and the design (verified) goes through."""
+    A = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]  # ±j: the oscillator
+    kw = dict(
+        A=A,
+        B1=np.eye(3)[:, [2]] + np.eye(3)[:, [0]],
+        B2=[[0.0], [1.0], [1.0]],
+        C1=[[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]],  # z does not see the oscillator
+        D1=[[0.0], [1.0]],
+        C2=[[1.0, 0.0, 1.0]],
+        D2=[[1.0]],
+    )
+    kw["B1"] = np.hstack([kw["B1"], np.zeros((3, 1))])
+    kw["D2"] = [[0.0, 1.0]]
+    plant = pg.GeneralizedPlant(**kw)
+    with pytest.raises(pg.DetectabilityError, match=r"3\(i\)"):
+        pg.design(plant, pg.TargetPattern([[0.0]]), X=np.zeros((3, 1)), U=np.zeros((1, 1)))
+    kw["A"] = [[0.5, 1.0, 0.0], [-1.0, 0.5, 0.0], [0.0, 0.0, -1.0]]  # unstable, off the axis
+    plant = pg.GeneralizedPlant(**kw)
+    assert not plant.assumptions().holds("3(i)")
+    res = pg.design(
+        plant, pg.TargetPattern([[0.0]]), X=np.zeros((3, 1)), U=np.zeros((1, 1)), verify="full"
+    )
+    assert res.residuals["cost_independent"] <= 1e-9

@@ -146,7 +146,7 @@ def regular_form(plant: GeneralizedPlant) -> RegularForm:
     (False, 1.0, 1.0)
     """
     require_regular(plant)
-    if plant.assumptions().holds("3(iii)", "3(iv)"):
+    if plant.assumptions(only=("3(iii)", "3(iv)")).holds("3(iii)", "3(iv)"):
         Iu, Iy = frozen(np.eye(plant.n_u)), frozen(np.eye(plant.n_y))
         return RegularForm(plant, Iu, Iy, Iu, Iy, True)
     S_u, S_u_inv = _sqrt_pair(plant.D1.T @ plant.D1)  # R_u^{-1/2}, R_u^{1/2}

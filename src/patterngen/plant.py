@@ -297,7 +297,9 @@ class GeneralizedPlant:
         )
 
     # -- assumptions ---------------------------------------------------------------------
-    def assumptions(self, X: np.ndarray | None = None) -> AssumptionReport:
+    def assumptions(
+        self, X: np.ndarray | None = None, *, only: tuple[str, ...] | None = None
+    ) -> AssumptionReport:
         """Report which of Assumptions 2 and 3 hold, and the offending modes of those that fail.
 
         Parameters
@@ -306,6 +308,10 @@ class GeneralizedPlant:
             The regulator solution; when given, Assumption 2(i)'s stabilizability of
             ``(A, [B2, −X])`` is included. (Its regulator-equation part is checked by
             :func:`patterngen.regulator_residual`.)
+        only : tuple of str, optional
+            Evaluate only the checks whose labels start with one of these (e.g.
+            ``("3(ii)", "2(ii)")``); a design asks only for what it needs, because a
+            regular plant's 3(i) costs two more Schur forms.
 
         Examples
         --------
@@ -314,13 +320,23 @@ class GeneralizedPlant:
         >>> P.assumptions().holds("3")
         True
         """
-        checks = list(self._base_checks)
-        if X is not None:
+
+        def wanted(label: str) -> bool:
+            return only is None or any(label.startswith(x) for x in only)
+
+        checks = []
+        if X is not None and wanted("2(i)"):
             X = as_matrix(X, "X", (self.n, None))
-            checks.insert(
-                0, _stabilizable("2(i)", "(A, [B2, −X])", self._subspaces, np.hstack([self.B2, -X]))
-            )
-        return AssumptionReport(tuple(checks))
+            pair = np.hstack([self.B2, -X])
+            checks.append(_stabilizable("2(i)", "(A, [B2, −X])", self._subspaces, pair))
+        if wanted("2(ii)") or wanted("3(ii)"):
+            checks += [c for c in self._structural_checks if wanted(c.label)]
+        if wanted("3(i)"):
+            checks += self._checks_3i
+        if wanted("3(iii)") or wanted("3(iv)"):
+            checks += [c for c in self._orthogonality if wanted(c.label)]
+        order = {"2(i)": 0, "2(ii)": 1, "3(i)": 2, "3(ii)": 3, "3(iii)": 4, "3(iv)": 5}
+        return AssumptionReport(tuple(sorted(checks, key=lambda c: order[c.label])))
 
     @cached_property
     def _subspaces(self) -> UnstableSubspaces:
@@ -331,14 +347,13 @@ class GeneralizedPlant:
         return UnstableSubspaces(A, discrete=self.discrete)
 
     @cached_property
-    def _base_checks(self) -> tuple[AssumptionCheck, ...]:
+    def _structural_checks(self) -> tuple[AssumptionCheck, ...]:
+        """2(ii) and 3(ii): one Schur form of A serves them all."""
         A = self._subspaces
         return (
             _detectable("2(ii)", "(C2, A)", self.C2, A),
-            *self._checks_3i(),
             _stabilizable("3(ii)", "(A, B2)", A, self.B2),
             _detectable("3(ii)", "(C2, A)", self.C2, A),
-            *self._orthogonality,
         )
 
     @cached_property
@@ -365,6 +380,7 @@ class GeneralizedPlant:
             ),
         )
 
+    @cached_property
     def _checks_3i(self) -> tuple[AssumptionCheck, AssumptionCheck]:
         """Assumption 3(i), for a regular plant on the pairs that its Riccati equations see.
 

@@ -218,7 +218,7 @@ def solve_regulator(
             f"least-squares (X, U) exceeds {FEASIBILITY_RTOL:.0e}",
             residual=res,
         )
-    check = plant.assumptions(X).checks[0]
+    check = plant.assumptions(X, only=("2(i)",)).checks[0]
     return RegulatorSolutionSet(X, U, Xb, Ub, res, check, used)
 
 

@@ -37,9 +37,8 @@ from ..regulator import dual_regulator_residual
 from .accuracy import cost_floor, refuse_unknown, relative, warn_inaccurate
 from .common import check_types, resolve_xu
 from .controller import controller_48
-from .h2 import riccati_pair
 from .result import DesignResult
-from .riccati import varrho
+from .riccati import riccati_pair_or_named_cause, varrho
 from .state_feedback import optimal_Y
 
 __all__ = ["KINDS", "baseline"]
@@ -103,12 +102,12 @@ def baseline(
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
     form = regular_form(plant)  # RankDeficiencyError for a singular plant
-    plant.assumptions().require("3(i)", "3(ii)", "2(ii)")
+    plant.assumptions(only=("3(ii)", "2(ii)")).require("3(ii)", "2(ii)")
     A, C2, Lam = plant.A, plant.C2, pattern.Lam
-    pair = riccati_pair(plant, form=form)
+    pair = riccati_pair_or_named_cause(plant, "auto", form)
     P, K, Q, F = pair.P, pair.K, pair.Q, pair.F  # the cross-term gains, user signals
     X, U, reg = resolve_xu(plant, pattern, X, U, K=K)
-    plant.assumptions(X).require("2(i)")
+    plant.assumptions(X, only=("2(i)",)).require("2(i)")
     if kind == "regulator":
         Y, V = np.zeros((pattern.r, plant.n)), np.zeros((pattern.r, plant.n_y))  # Section V-C
     else:

@@ -33,7 +33,7 @@ import numpy as np
 
 from .._arrays import frozen
 from ..analysis.transient import transient_cost
-from ..errors import ConditioningWarning, VerificationError
+from ..errors import ConditioningWarning, RiccatiError, VerificationError
 from ..normalize import RegularForm, regular_form
 from ..pattern import TargetPattern
 from ..plant import GeneralizedPlant
@@ -117,11 +117,26 @@ def prepare(plant, pattern, *, riccati_backend: str = "auto") -> Theorem2Setup:
     """Check the assumptions that do not involve (X, U) and solve the Riccati pair (47)."""
     check_types(plant, pattern)
     form = regular_form(plant)  # RankDeficiencyError for a singular plant
-    plant.assumptions().require("3(i)", "3(ii)", "2(ii)")
-    pair = riccati_pair(plant, backend=riccati_backend, form=form)
+    plant.assumptions(only=("3(ii)", "2(ii)")).require("3(ii)", "2(ii)")
+    pair = riccati_pair_or_named_cause(plant, riccati_backend, form)
     p = form.plant
     vt = VtildeProblem(p.A, p.B1, p.C2, p.D2, pattern.Lam, pair.P, pair.K_n, pair.Q, pair.F_n)
     return Theorem2Setup(plant, pattern, form, pair, vt)
+
+
+def riccati_pair_or_named_cause(plant, backend: str, form):
+    """The Riccati pair (47); if it has no verified stabilizing solution, the cause named.
+
+    Assumption 3(i) (on the reduced pairs of a regular plant) is what the paper assumes for
+    these equations; it is checked when they fail, to name the mode, rather than up front:
+    a regular plant's 3(i) costs two more Schur forms, and the verified stabilizing
+    solutions are what the design needs (3(i) is sufficient for them, not necessary).
+    """
+    try:
+        return riccati_pair(plant, backend=backend, form=form)
+    except RiccatiError:
+        plant.assumptions(only=("3(i)",)).require("3(i)")
+        raise
 
 
 def design_riccati(
@@ -144,7 +159,7 @@ def design_riccati(
 def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> DesignResult:
     """The Theorem 2 design at a given solution (X, U) of (9), ``reg`` its residuals."""
     plant, pattern, form, pair = setup.plant, setup.pattern, setup.form, setup.pair
-    plant.assumptions(X).require("2(i)")
+    plant.assumptions(X, only=("2(i)",)).require("2(i)")
     p, P, Q = form.plant, pair.P, pair.Q
     K, F = pair.K_n, pair.F_n  # 𝒦', 𝓕' (normalized signals)
     Un = setup.normalized_U(U)  # U' = S_u⁻¹U
