@@ -3,17 +3,41 @@
 :func:`care_pair` is the one place where a design solves its pair of Riccati equations,
 so that how the pair is scheduled (one after the other, or concurrently) is decided here
 and nowhere else.
+
+Concurrently means: the first equation is solved in a persistent helper process
+(:mod:`patterngen.linalg.worker`) while this process solves the second; one child, started
+on first use and reused by every later design. The SLICOT binding holds the GIL, so
+threads would not overlap. Both equations are solved with one BLAS thread, on either
+path, so the answer does not depend on the schedule: ``P``, ``K``, the residual and the
+closed-loop eigenvalues are the same to the last bit whichever path ran.
+
+Measured on the 2-core benchmark machine (SLICOT, the oscillator chain, design wall time
+against its two CAREs one after the other in one process; benchmarks/bench_care_pair.py):
+see :data:`CONCURRENT_MIN_N` and :data:`WAIT_FOR_START_N`.
 """
 
 from __future__ import annotations
 
+import os
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
+from . import care_backends, worker
 from .riccati import CareSolution, care
 
-__all__ = ["CareProblem", "care_pair"]
+__all__ = ["CONCURRENT_MIN_N", "WAIT_FOR_START_N", "CareProblem", "care_pair"]
+
+#: Below this state dimension the pair is solved one after the other: sending the data to
+#: the helper and back costs more than the overlap saves. MEASURED: see bench_care_pair.
+CONCURRENT_MIN_N = 60
+#: From this size a design waits for a helper that is still starting (~1 s: a fresh
+#: interpreter importing numpy, scipy and SLICOT) — its start overlaps this process's
+#: solve, and one CARE here already takes longer. Below it the first design runs
+#: sequentially and the helper is ready for the next one.
+WAIT_FOR_START_N = 400
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,14 +57,117 @@ class CareProblem:
 
 
 def care_pair(
-    first: CareProblem, second: CareProblem, *, backend: str = "auto"
+    first: CareProblem,
+    second: CareProblem,
+    *,
+    backend: str = "auto",
+    concurrent: bool | None = None,
 ) -> tuple[CareSolution, CareSolution]:
-    """Solve two independent CAREs; each answer is verified by :func:`care`.
+    """Solve two independent CAREs, concurrently when that pays; each is verified by :func:`care`.
+
+    Parameters
+    ----------
+    first, second : CareProblem
+        The two equations; ``first`` goes to the helper process on the concurrent path.
+    backend : {"auto", "scipy", "slicot", "sign"}
+        The back end of both solves (see :func:`care`); a fallback to scipy stays inside
+        :func:`care`, in whichever process it happens.
+    concurrent : bool, optional
+        ``True``: use the helper process whatever the size; ``False``: one after the
+        other in this process. By default the environment variable
+        ``PATTERNGEN_CARE_WORKERS`` decides (``0`` or ``1`` as False or True), and
+        without it the size: concurrent from :data:`CONCURRENT_MIN_N` states up. Where no
+        helper can run (a daemonic process, a Dask worker, a failed start) the pair is
+        solved sequentially, silently — with one RuntimeWarning per process if
+        ``concurrent=True`` asked for it; :func:`patterngen.linalg.worker.status` says why.
+
+    Returns
+    -------
+    (CareSolution, CareSolution)
+        The solutions of ``first`` and ``second``, bit-identical on both paths (both are
+        solved with one BLAS thread).
+
+    Raises
+    ------
+    RiccatiError
+        As :func:`care` would, for ``first`` before ``second``: the same type and message
+        on both paths. Warnings (e.g. :class:`~patterngen.errors.RiccatiFallbackWarning`)
+        reach the caller as warnings, those of ``first`` first.
 
     Examples
     --------
     >>> one = CareProblem(np.eye(1), np.eye(1), np.zeros((1, 1)))
     >>> [float(s.P[0, 0]) for s in care_pair(one, one)]
     [2.0, 2.0]
+    >>> a, b = care_pair(one, one, concurrent=True)  # the first in the helper process
+    >>> float(a.P[0, 0]), bool(np.array_equal(a.P, b.P))
+    (2.0, True)
     """
-    return first.solve(backend), second.solve(backend)
+    mode = _mode(concurrent)
+    n = max(first.A.shape[0], second.A.shape[0])
+    with _one_blas_thread():
+        if mode is True or (mode is None and n >= CONCURRENT_MIN_N):
+            outcomes = worker.run(
+                (CareProblem.solve, (first, backend)),
+                (CareProblem.solve, (second, backend)),
+                wait=mode is True or n >= WAIT_FOR_START_N,
+            )
+            if mode is True and worker.status().state == "unavailable":
+                _warn_once_unavailable()
+            if outcomes is not None:
+                return _replay(*outcomes)
+        return first.solve(backend), second.solve(backend)
+
+
+def _mode(concurrent: bool | None) -> bool | None:
+    if concurrent is not None:
+        return bool(concurrent)
+    value = os.environ.get(worker.ENV, "").strip().lower()
+    if value in ("", "auto"):
+        return None
+    if value in ("0", "1"):
+        return value == "1"
+    raise ValueError(f"{worker.ENV} should be 0, 1 or auto, got {value!r}")
+
+
+def _replay(first: worker.Outcome, second: worker.Outcome):
+    """Issue the warnings and raise the error as the sequential path would have."""
+    for outcome in (first, second):
+        for message in outcome.warnings:
+            warnings.warn(message, stacklevel=2)  # where care() puts its own: this module
+        if outcome.error is not None:
+            raise outcome.error
+    return _frozen(first.value), second.value
+
+
+def _frozen(sol: CareSolution) -> CareSolution:
+    """Unpickled arrays are read-only already; make sure, as :func:`care` promises."""
+    for a in (sol.P, sol.K, sol.closed_loop_eigenvalues):
+        if a.flags.writeable:
+            a.setflags(write=False)
+    return sol
+
+
+_warned = False
+_controller: ThreadpoolController | None = None
+
+
+def _warn_once_unavailable() -> None:
+    global _warned
+    if not _warned:
+        _warned = True
+        why = worker.status().reason
+        warnings.warn(
+            f"care_pair(concurrent=True): no helper process ({why}); solving sequentially",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+
+
+def _one_blas_thread():
+    """Limit every loaded BLAS to one thread (the SLICOT binding's own OpenBLAS included)."""
+    global _controller
+    if _controller is None:
+        care_backends.slicot_binding()  # load it first, so that the controller covers it
+        _controller = ThreadpoolController()
+    return _controller.limit(limits=1)
