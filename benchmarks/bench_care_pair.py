@@ -1,0 +1,183 @@
+"""The two Riccati equations of a design solved concurrently (linalg/care_pair.py).
+
+``python -m benchmarks.bench_care_pair [--max-n N] [--reps K]`` prints three tables; the
+suite (``python -m benchmarks``) puts them in RESULTS.md.
+
+1. transfer: one round trip of a CareProblem (A, B, Q) to the helper process and back,
+   the data cost of the concurrent path (pickle + pipe, both ways);
+2. crossover: ``care_pair`` concurrent against sequential on the chain's pair, the
+   evidence for ``CONCURRENT_MIN_N``;
+3. design: ``pg.design`` (automatic schedule, helper warm) against its two ``care()``
+   solves one after the other in one process — the goal of issue 11 (≤ 0.6 at n = 800
+   and 1600) — and the first design of a process (helper cold, waited for), the evidence
+   for ``WAIT_FOR_START_N``.
+
+Every ratio is measured side by side, the two sides alternating; BLAS has one thread in
+both processes. The machine has 2 cores shared with other users, so each row gives the
+1-minute load average before and after it: at a load above ~1 the second core is busy
+elsewhere and no overlap can show.
+
+Measured (2-core Xeon VM, SLICOT; medians [min, max]):
+
+MEASURED TABLES GO HERE
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import copy
+import os
+import statistics
+
+from threadpoolctl import threadpool_limits
+
+import patterngen as pg
+from patterngen.linalg import worker
+from patterngen.linalg.care_pair import CareProblem, care_pair
+
+from .harness import Pair, machine, paired, timed
+from .suite import _two_cares, chain
+
+
+@contextlib.contextmanager
+def _forced():
+    """PATTERNGEN_CARE_WORKERS=1 for the duration (the design has no option of its own)."""
+    old = os.environ.get(worker.ENV)
+    os.environ[worker.ENV] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ[worker.ENV]
+        else:
+            os.environ[worker.ENV] = old
+
+
+def _load() -> str:
+    return f"{os.getloadavg()[0]:.2f}"
+
+
+def _pair_of(n: int) -> tuple[CareProblem, CareProblem]:
+    p, _ = chain(n)
+    return (
+        CareProblem(p.A, p.B2, p.C1.T @ p.C1, name="LQR"),
+        CareProblem(p.A.T, p.C2.T, p.B1 @ p.B1.T, name="Kalman"),
+    )
+
+
+def _warm() -> None:
+    care_pair(*_pair_of(20), concurrent=True)  # start the helper and wait for it
+
+
+def transfer(ns, reps: int = 5):
+    """Round trip of one CareProblem to the helper and back (nothing solved)."""
+    _warm()
+    rows = []
+    for n in ns:
+        first, _ = _pair_of(n)
+        ts = [timed(lambda: worker.run((copy.copy, (first,)), (len, ((),)), wait=True))]
+        ts += [timed(lambda: worker.run((copy.copy, (first,)), (len, ((),)), wait=True))
+               for _ in range(reps - 1)]  # fmt: skip
+        mib = 2 * sum(a.nbytes for a in (first.A, first.B, first.Q)) / 2**20
+        rows.append(dict(n=n, mib=mib, t=statistics.median(ts), lo=min(ts), hi=max(ts)))
+    lines = [
+        "| n | data both ways | round trip [ms] (median [min, max]) |",
+        "|---|---|---|",
+    ]
+    lines += [
+        f"| {r['n']} | {r['mib']:.1f} MiB | {1e3 * r['t']:.2f} "
+        f"[{1e3 * r['lo']:.2f}, {1e3 * r['hi']:.2f}] |"
+        for r in rows
+    ]
+    return rows, "\n".join(lines)
+
+
+def crossover(ns, reps: int = 15):
+    """care_pair on the chain's pair: concurrent (helper warm) against sequential."""
+    _warm()
+    rows = []
+    for n in ns:
+        first, second = _pair_of(n)
+        load0 = _load()
+        pair = paired(
+            lambda: care_pair(first, second, concurrent=True),
+            lambda: care_pair(first, second, concurrent=False),
+            reps,
+        )
+        rows.append(dict(n=n, pair=pair, load=f"{load0}–{_load()}"))
+    lines = [
+        "| n | concurrent [ms] | sequential [ms] | concurrent / sequential | load average |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {r['n']} | {1e3 * statistics.median(r['pair'].a):.2f} | "
+        f"{1e3 * statistics.median(r['pair'].b):.2f} | {r['pair'].cell()} | {r['load']} |"
+        for r in rows
+    ]
+    return rows, "\n".join(lines)
+
+
+REPS = {100: 7, 200: 5, 400: 3, 800: 3, 1600: 2}
+
+
+def design(ns, reps: dict[int, int] | None = None, cold: bool = True):
+    """pg.design (auto schedule) against its two care() solves in one process."""
+    reps = REPS if reps is None else reps
+    rows = []
+    for n in ns:
+        plant, pattern = chain(n)
+        k = reps.get(n, 1)
+        with threadpool_limits(1):
+            cold_pair = None
+            if cold:  # the first design of a process: the helper starts during it
+                cold_pair = Pair([], [])
+                for _ in range(max(1, k - 1)):
+                    worker.shutdown()
+                    with _forced():
+                        cold_pair.a.append(timed(lambda: pg.design(plant, pattern)))
+                    cold_pair.b.append(timed(lambda: _two_cares(plant, "slicot")))
+            pg.design(plant, pattern)  # warm: helper running, caches filled
+            load0 = _load()
+            warm = paired(
+                lambda: pg.design(plant, pattern, riccati_backend="slicot"),
+                lambda: _two_cares(plant, "slicot"),
+                k,
+            )
+        rows.append(dict(n=n, warm=warm, cold=cold_pair, load=f"{load0}–{_load()}"))
+    lines = [
+        "| n | 2 × care() sequential [s] | design, concurrent [s] | design / 2 care() "
+        "(median [min, max]) | first design, helper cold (waited for) / 2 care() "
+        "| load average |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        w, c = r["warm"], r["cold"]
+        lines.append(
+            f"| {r['n']} | {statistics.median(w.b):.3f} | {statistics.median(w.a):.3f} | "
+            f"{w.cell()} | {c.cell() if c else '—'} | {r['load']} |"
+        )
+    return rows, "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_care_pair")
+    ap.add_argument("--max-n", type=int, default=800)
+    ap.add_argument("--min-n", type=int, default=100)
+    ap.add_argument("--reps", type=int, default=None, help="repetitions of every design row")
+    ap.add_argument("--only", choices=("transfer", "crossover", "design"), default=None)
+    args = ap.parse_args(argv)
+    print(machine())
+    ns = [n for n in (100, 200, 400, 800, 1600) if args.min_n <= n <= args.max_n]
+    if args.only in (None, "transfer"):
+        print(transfer([n for n in (100, 400, 800, 1600) if n <= args.max_n])[1], flush=True)
+    if args.only in (None, "crossover"):
+        print(crossover([10, 20, 30, 40, 60, 80, 100, 150, 200])[1], flush=True)
+    if args.only in (None, "design"):
+        reps = None if args.reps is None else dict.fromkeys(ns, args.reps)
+        print(design(ns, reps)[1], flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
