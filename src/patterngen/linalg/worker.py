@@ -33,7 +33,6 @@ import atexit
 import os
 import pickle
 import select
-import signal
 import subprocess
 import sys
 import threading
@@ -52,8 +51,9 @@ ENV = "PATTERNGEN_CARE_WORKERS"
 START_TIMEOUT = 120.0
 #: After this many failed starts or crashes, the helper is not tried again in this process.
 MAX_FAILURES = 2
-_PROTOCOL = 5
+PROTOCOL = 5
 _SRC = str(Path(__file__).resolve().parents[2])  # the directory that holds ``patterngen``
+_LOOP = __name__.rsplit(".", 1)[0] + "._worker_loop"  # the helper's side
 
 
 @dataclass
@@ -92,11 +92,11 @@ class _Helper:
     def __init__(self) -> None:
         env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
         env.update(MKL_NUM_THREADS="1", **{ENV: "0"})
-        code = f"import sys; sys.path.insert(0, {_SRC!r}); import {__name__} as w; w._serve()"
+        code = f"import sys; sys.path.insert(0, {_SRC!r}); from {_LOOP} import serve; serve()"
         self.proc = subprocess.Popen(
             [sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env
         )
-        self.owner, self.ready = os.getpid(), False
+        self.ready = False
 
     def poll_ready(self, timeout: float | None) -> bool:
         """Whether the helper has said it is ready (waiting up to ``timeout`` seconds)."""
@@ -208,7 +208,7 @@ def run(remote: tuple[Callable, tuple], local: tuple[Callable, tuple], *, wait: 
         except (OSError, EOFError, pickle.UnpicklingError) as e:
             _drop(failure=f"died while starting ({e!r})", kill=True)
             return None
-        payload = pickle.dumps(remote, protocol=_PROTOCOL)
+        payload = pickle.dumps(remote, protocol=PROTOCOL)
         try:
             sender = _Sender(h, payload)
             here = capture(local[0], *local[1])
@@ -237,8 +237,8 @@ class _Sender:
             self.ok = self.h.poll_ready(START_TIMEOUT)
             if self.ok:
                 self.h.send(self.payload)
-        except (OSError, EOFError, pickle.UnpicklingError):
-            self.ok = False
+        except (OSError, ValueError, EOFError, pickle.UnpicklingError):
+            self.ok = False  # it died, or the caller was interrupted and closed the pipes
 
     def join(self) -> bool:
         if self.thread is not None:
@@ -293,37 +293,17 @@ def _forget_after_fork() -> None:
         _helper = None
 
 
-atexit.register(shutdown)
+def _at_exit() -> None:
+    """Stop the helper at interpreter exit, even if a daemon thread is mid-call with it."""
+    if _lock.acquire(timeout=1.0):
+        try:
+            _drop()
+        finally:
+            _lock.release()
+    elif _helper is not None:
+        _helper.proc.kill()
+        _helper.proc.wait()
+
+
+atexit.register(_at_exit)
 os.register_at_fork(after_in_child=_forget_after_fork)
-
-
-def _serve() -> None:  # pragma: no cover - runs in the helper process
-    """The helper's loop: read ``(fn, args)``, write ``capture(fn, *args)``, until EOF."""
-    global _IN_HELPER
-    _IN_HELPER = True
-    out = os.fdopen(os.dup(1), "wb")
-    os.dup2(2, 1)  # stray prints of a library go to stderr, never into the pipe
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from threadpoolctl import threadpool_limits
-
-    from . import care_backends, riccati  # noqa: F401  (import before the first task)
-
-    care_backends.slicot_binding()
-    threadpool_limits(1)
-    inp = sys.stdin.buffer
-
-    def reply(obj) -> None:
-        out.write(pickle.dumps(obj, protocol=_PROTOCOL))
-        out.flush()
-
-    reply(("ready", os.getpid()))
-    while True:
-        try:
-            fn, args = pickle.load(inp)
-        except EOFError:
-            return
-        outcome = capture(fn, *args)
-        try:
-            reply(outcome)
-        except Exception:  # an unpicklable answer: the caller computes it itself
-            reply(None)
