@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import suite
+from . import bench_care_pair, suite
 from .harness import machine
 
 HERE = Path(__file__).resolve().parent
@@ -46,6 +46,21 @@ def main(argv=None) -> int:
     print(head, file=sys.stderr)
     step("Riccati back ends, one verified CARE (the choice of `auto`)", suite.backends_by_size, ns)
     d_rows = step("Design against its two Riccati solves", suite.design_vs_riccati, ns)
+    step(
+        "The two Riccati solves concurrently: the helper's data transfer",
+        bench_care_pair.transfer,
+        [n for n in ns if n >= 100],
+    )
+    step(
+        "The two Riccati solves concurrently: the crossover (care_pair alone)",
+        bench_care_pair.crossover,
+        [10, 20, 30, 40, 60, 80, 100, 150, 200],
+    )
+    step(
+        "The two Riccati solves concurrently: design against its two CAREs in one process",
+        bench_care_pair.design,
+        [n for n in ns if n >= 100],
+    )
     s_rows = step(
         "Fast Riccati back end against scipy's CARE (whole design)",
         suite.fast_vs_scipy,

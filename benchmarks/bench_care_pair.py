@@ -27,8 +27,10 @@ from __future__ import annotations
 import argparse
 import contextlib
 import copy
+import gc
 import os
 import statistics
+import time
 
 from threadpoolctl import threadpool_limits
 
@@ -121,41 +123,71 @@ def crossover(ns, reps: int = 15):
 REPS = {100: 7, 200: 5, 400: 3, 800: 3, 1600: 2}
 
 
-def design(ns, reps: dict[int, int] | None = None, cold: bool = True):
-    """pg.design (auto schedule) against its two care() solves in one process."""
+def _helper_cpu() -> float:
+    """CPU seconds the helper process has used so far (0 if there is none)."""
+    pid = worker.status().pid
+    if pid is None:
+        return 0.0
+    with open(f"/proc/{pid}/stat") as fh:
+        f = fh.read().rsplit(")", 1)[1].split()
+    return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+
+
+def _run(f) -> tuple[float, float, float]:
+    """(wall, CPU here, CPU in the helper) of one call."""
+    gc.collect()
+    h, c, t = _helper_cpu(), time.process_time(), time.perf_counter()
+    f()
+    t, c, h = time.perf_counter() - t, time.process_time() - c, _helper_cpu() - h
+    return t, c, h
+
+
+def design(ns, reps: dict[int, int] | None = None, cold_max: int = 800):
+    """pg.design (auto schedule) against its two care() solves in one process.
+
+    Besides wall times, each repetition records the CPU time of this process and of the
+    helper: ``max(CPU here, CPU helper) / CPU sequential`` is what the wall ratio would be
+    with both cores free, a check that does not depend on the other users' load.
+    """
     reps = REPS if reps is None else reps
     rows = []
     for n in ns:
         plant, pattern = chain(n)
         k = reps.get(n, 1)
         with threadpool_limits(1):
-            cold_pair = None
-            if cold:  # the first design of a process: the helper starts during it
-                cold_pair = Pair([], [])
+            cold = None
+            if n <= cold_max:  # the first design of a process: the helper starts during it
+                cold = Pair([], [])
                 for _ in range(max(1, k - 1)):
                     worker.shutdown()
                     with _forced():
-                        cold_pair.a.append(timed(lambda: pg.design(plant, pattern)))
-                    cold_pair.b.append(timed(lambda: _two_cares(plant, "slicot")))
-            pg.design(plant, pattern)  # warm: helper running, caches filled
+                        cold.a.append(timed(lambda: pg.design(plant, pattern)))
+                    cold.b.append(timed(lambda: _two_cares(plant, "slicot")))
+            _warm()  # the helper running (and waited for)
             load0 = _load()
-            warm = paired(
-                lambda: pg.design(plant, pattern, riccati_backend="slicot"),
-                lambda: _two_cares(plant, "slicot"),
-                k,
-            )
-        rows.append(dict(n=n, warm=warm, cold=cold_pair, load=f"{load0}–{_load()}"))
+            conc, seq = [], []
+            for i in range(k):  # alternate, order flipped every repetition
+                for side in (0, 1) if i % 2 == 0 else (1, 0):
+                    if side == 0:
+                        conc.append(_run(lambda: pg.design(plant, pattern)))
+                    else:
+                        seq.append(_run(lambda: _two_cares(plant, "slicot")))
+        wall = Pair([r[0] for r in conc], [r[0] for r in seq])
+        cpu = Pair([max(r[1], r[2]) for r in conc], [r[1] for r in seq])
+        med = [statistics.median(x) for x in zip(*conc, strict=True)]
+        rows.append(dict(n=n, wall=wall, cpu=cpu, med=med, cold=cold, load=f"{load0}–{_load()}"))
     lines = [
-        "| n | 2 × care() sequential [s] | design, concurrent [s] | design / 2 care() "
-        "(median [min, max]) | first design, helper cold (waited for) / 2 care() "
-        "| load average |",
-        "|---|---|---|---|---|---|",
+        "| n | 2 × care() [s] | design [s] | design / 2 care() (median [min, max]) | "
+        "CPU: design here, helper; 2 × care() [s] | max CPU / CPU 2 × care() | "
+        "first design, helper cold / 2 care() | load average |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        w, c = r["warm"], r["cold"]
+        w, c, m = r["wall"], r["cpu"], r["med"]
         lines.append(
             f"| {r['n']} | {statistics.median(w.b):.3f} | {statistics.median(w.a):.3f} | "
-            f"{w.cell()} | {c.cell() if c else '—'} | {r['load']} |"
+            f"{w.cell()} | {m[1]:.2f}, {m[2]:.2f}; {statistics.median(c.b):.2f} | "
+            f"{c.cell()} | {r['cold'].cell() if r['cold'] else '—'} | {r['load']} |"
         )
     return rows, "\n".join(lines)
 
