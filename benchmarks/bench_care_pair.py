@@ -38,7 +38,7 @@ import patterngen as pg
 from patterngen.linalg import worker
 from patterngen.linalg.care_pair import CareProblem, care_pair
 
-from .harness import Pair, machine, paired, timed
+from .harness import Pair, machine, timed
 from .suite import _two_cares, chain
 
 
@@ -95,6 +95,21 @@ def transfer(ns, reps: int = 5):
     return rows, "\n".join(lines)
 
 
+def _interleaved(fa, fb, reps: int):
+    """``_run`` of a and b alternately, order flipped every repetition: two lists."""
+    a, b = [], []
+    for i in range(reps):
+        for side in (0, 1) if i % 2 == 0 else (1, 0):
+            (a if side == 0 else b).append(_run(fa if side == 0 else fb))
+    return a, b
+
+
+def _pairs(conc, seq) -> tuple[Pair, Pair]:
+    """Wall ratio, and the CPU ratio max(CPU here, CPU helper) / CPU sequential."""
+    wall = Pair([r[0] for r in conc], [r[0] for r in seq])
+    return wall, Pair([max(r[1], r[2]) for r in conc], [r[1] for r in seq])
+
+
 def crossover(ns, reps: int = 15):
     """care_pair on the chain's pair: concurrent (helper warm) against sequential."""
     _warm()
@@ -102,19 +117,23 @@ def crossover(ns, reps: int = 15):
     for n in ns:
         first, second = _pair_of(n)
         load0 = _load()
-        pair = paired(
-            lambda: care_pair(first, second, concurrent=True),
-            lambda: care_pair(first, second, concurrent=False),
-            reps,
-        )
-        rows.append(dict(n=n, pair=pair, load=f"{load0}–{_load()}"))
+        with threadpool_limits(1):
+            conc, seq = _interleaved(
+                lambda: care_pair(first, second, concurrent=True),
+                lambda: care_pair(first, second, concurrent=False),
+                reps,
+            )
+        wall, cpu = _pairs(conc, seq)
+        rows.append(dict(n=n, wall=wall, cpu=cpu, load=f"{load0}–{_load()}"))
     lines = [
-        "| n | concurrent [ms] | sequential [ms] | concurrent / sequential | load average |",
-        "|---|---|---|---|---|",
+        "| n | concurrent [ms] | sequential [ms] | concurrent / sequential | "
+        "max CPU / CPU sequential | load average |",
+        "|---|---|---|---|---|---|",
     ]
     lines += [
-        f"| {r['n']} | {1e3 * statistics.median(r['pair'].a):.2f} | "
-        f"{1e3 * statistics.median(r['pair'].b):.2f} | {r['pair'].cell()} | {r['load']} |"
+        f"| {r['n']} | {1e3 * statistics.median(r['wall'].a):.2f} | "
+        f"{1e3 * statistics.median(r['wall'].b):.2f} | {r['wall'].cell()} | "
+        f"{r['cpu'].cell()} | {r['load']} |"
         for r in rows
     ]
     return rows, "\n".join(lines)
@@ -124,13 +143,12 @@ REPS = {100: 7, 200: 5, 400: 3, 800: 3, 1600: 2}
 
 
 def _helper_cpu() -> float:
-    """CPU seconds the helper process has used so far (0 if there is none)."""
+    """CPU seconds the helper's main thread has used so far (0 if there is none)."""
     pid = worker.status().pid
     if pid is None:
         return 0.0
-    with open(f"/proc/{pid}/stat") as fh:
-        f = fh.read().rsplit(")", 1)[1].split()
-    return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+    with open(f"/proc/{pid}/schedstat") as fh:  # ns on the CPU (/proc/pid/stat: 10 ms ticks)
+        return int(fh.read().split()[0]) * 1e-9
 
 
 def _run(f) -> tuple[float, float, float]:
@@ -165,15 +183,10 @@ def design(ns, reps: dict[int, int] | None = None, cold_max: int = 800):
                     cold.b.append(timed(lambda: _two_cares(plant, "slicot")))
             _warm()  # the helper running (and waited for)
             load0 = _load()
-            conc, seq = [], []
-            for i in range(k):  # alternate, order flipped every repetition
-                for side in (0, 1) if i % 2 == 0 else (1, 0):
-                    if side == 0:
-                        conc.append(_run(lambda: pg.design(plant, pattern)))
-                    else:
-                        seq.append(_run(lambda: _two_cares(plant, "slicot")))
-        wall = Pair([r[0] for r in conc], [r[0] for r in seq])
-        cpu = Pair([max(r[1], r[2]) for r in conc], [r[1] for r in seq])
+            conc, seq = _interleaved(
+                lambda: pg.design(plant, pattern), lambda: _two_cares(plant, "slicot"), k
+            )
+        wall, cpu = _pairs(conc, seq)
         med = [statistics.median(x) for x in zip(*conc, strict=True)]
         rows.append(dict(n=n, wall=wall, cpu=cpu, med=med, cold=cold, load=f"{load0}–{_load()}"))
     lines = [

@@ -180,10 +180,10 @@ def start() -> _Helper | None:
 
 
 def _drop(*, failure: str | None = None, kill: bool = False) -> None:
-    """Close and reap the helper; count ``failure`` if it had died by itself."""
+    """Close and reap the helper; count ``failure`` (if it died by itself, or ``kill``)."""
     global _helper
     if _helper is not None:
-        if failure is not None and _helper.proc.poll() is not None:
+        if failure is not None and (kill or _helper.proc.poll() is not None):
             _failures.append(failure)
         _helper.close(kill=kill)
         _helper = None
@@ -194,56 +194,38 @@ def run(remote: tuple[Callable, tuple], local: tuple[Callable, tuple], *, wait: 
 
     Returns None, having computed nothing, when no helper can be used now: it is forbidden,
     busy with another thread's call, failed, or still starting and ``wait`` is false (it is
-    started then, for the next call). With ``wait``, a starting helper gets the task as soon
-    as it is ready, from a thread, while ``local`` runs. A helper that dies mid-task is
-    replaced by ``remote`` computed here, with a RuntimeWarning.
+    started then, for the next call). With ``wait``, a starting helper is waited for before
+    ``local`` begins: a thread could not hand it the task meanwhile, since ``local`` (the
+    SLICOT binding) holds the GIL. A helper that dies mid-task is replaced by ``remote``
+    computed here, with a RuntimeWarning.
     """
     if not _lock.acquire(blocking=False):
         return None
     try:
         h = start()
         try:
-            if h is None or not (h.poll_ready(0) or wait):
+            if h is None or not h.poll_ready(START_TIMEOUT if wait else 0):
+                if wait and h is not None:  # silent for START_TIMEOUT: hung
+                    _drop(failure="did not start in time", kill=True)
                 return None
         except (OSError, EOFError, pickle.UnpicklingError) as e:
-            _drop(failure=f"died while starting ({e!r})", kill=True)
+            _drop(failure=f"could not start ({e!r})", kill=True)
             return None
         payload = pickle.dumps(remote, protocol=PROTOCOL)
         try:
-            sender = _Sender(h, payload)
+            try:
+                h.send(payload)
+                sent = True
+            except OSError:  # it died since it was ready
+                sent = False
             here = capture(local[0], *local[1])
-            there = _receive(h, remote) if sender.join() else _lost(h, remote)
+            there = _receive(h, remote) if sent else _lost(h, remote)
         except BaseException:
             _drop(kill=True)  # interrupted mid-task: its pipe is out of step now
             raise
         return there, here
     finally:
         _lock.release()
-
-
-class _Sender:
-    """Hand the task to the helper: at once if it is ready, else from a thread when it is."""
-
-    def __init__(self, h: _Helper, payload: bytes) -> None:
-        self.h, self.payload, self.ok, self.thread = h, payload, False, None
-        if h.ready:
-            self._send()
-        else:
-            self.thread = threading.Thread(target=self._send, name="care-helper-send")
-            self.thread.start()
-
-    def _send(self) -> None:
-        try:
-            self.ok = self.h.poll_ready(START_TIMEOUT)
-            if self.ok:
-                self.h.send(self.payload)
-        except (OSError, ValueError, EOFError, pickle.UnpicklingError):
-            self.ok = False  # it died, or the caller was interrupted and closed the pipes
-
-    def join(self) -> bool:
-        if self.thread is not None:
-            self.thread.join()
-        return self.ok
 
 
 def _receive(h: _Helper, remote) -> Outcome:
