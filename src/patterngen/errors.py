@@ -45,6 +45,18 @@ __all__ = [
 class PatterngenError(Exception):
     """Base class of every error raised on purpose by patterngen."""
 
+    def __reduce__(self):
+        # Pickle (the CARE helper process sends errors back) keeps the attributes, and does
+        # not call __init__, whose keyword-only arguments are not in ``args``.
+        return (_rebuild, (type(self), self.args, self.__dict__))
+
+
+def _rebuild(cls, args, state):
+    error = cls.__new__(cls, *args)
+    error.args = args
+    error.__dict__.update(state)
+    return error
+
 
 class DimensionError(PatterngenError, ValueError):
     """A matrix has the wrong shape; the message names it and gives both shapes."""

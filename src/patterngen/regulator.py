@@ -24,7 +24,8 @@ when ``(A, B2)`` is not stabilizable and as an independent check in the tests.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sla
@@ -74,10 +75,10 @@ class RegulatorSolutionSet:
         Frobenius inner product; ``k`` is the dimension of the solution set.
     residual : float
         Relative residual of (9) at ``(X, U)``.
-    assumption_2i : AssumptionCheck
-        Stabilizability of ``(A, [B2, −X])`` at the returned X.
     method : str
         ``"feedback"`` or ``"kron"``.
+    plant : GeneralizedPlant
+        The plant of (9).
     """
 
     X: np.ndarray
@@ -85,8 +86,15 @@ class RegulatorSolutionSet:
     X_basis: np.ndarray
     U_basis: np.ndarray
     residual: float
-    assumption_2i: AssumptionCheck
     method: str
+    plant: GeneralizedPlant = field(compare=False)
+
+    @cached_property
+    def assumption_2i(self) -> AssumptionCheck:
+        """Stabilizability of ``(A, [B2, −X])`` at the returned X (a Schur form of A, on
+        first access: a design does not need it, since it holds whenever (A, B2) is
+        stabilizable, which the Riccati solution of the design certifies)."""
+        return self.plant.assumptions(self.X, only=("2(i)",)).checks[0]
 
     @property
     def dimension(self) -> int:
@@ -218,8 +226,7 @@ def solve_regulator(
             f"least-squares (X, U) exceeds {FEASIBILITY_RTOL:.0e}",
             residual=res,
         )
-    check = plant.assumptions(X, only=("2(i)",)).checks[0]
-    return RegulatorSolutionSet(X, U, Xb, Ub, res, check, used)
+    return RegulatorSolutionSet(X, U, Xb, Ub, res, used, plant)
 
 
 def _riccati(plant):

@@ -26,11 +26,13 @@ def check_types(plant, pattern) -> None:
     require_same_timebase(plant, pattern)
 
 
-def resolve_xu(plant: GeneralizedPlant, pattern: TargetPattern, X, U, *, K=None):
+def resolve_xu(plant: GeneralizedPlant, pattern: TargetPattern, X, U, *, K=None, solved=None):
     """Return a validated (X, U) satisfying (9) and the per-equation residuals.
 
     A given ``(X, U)`` is checked against (9); without one, (9) is solved (it needs Π and
-    Cp) and the minimum-‖U‖_F solution is taken (Section II-C).
+    Cp) and the minimum-‖U‖_F solution is taken (Section II-C). ``solved`` (a
+    :class:`~patterngen.linalg.care_pair.Later` of :func:`solve_regulator`) is that
+    solution computed already; its error, if any, is raised here.
 
     Raises
     ------
@@ -47,7 +49,7 @@ def resolve_xu(plant: GeneralizedPlant, pattern: TargetPattern, X, U, *, K=None)
                 "no (X, U) given and the regulator equation (9) cannot be "
                 "solved: it needs the pattern's Π and the plant's Cp"
             )
-        sol = solve_regulator(plant, pattern, K=K)
+        sol = solve_regulator(plant, pattern, K=K) if solved is None else solved.get()
         return sol.X, sol.U, regulator_residual(plant, pattern, sol.X, sol.U)
     X = as_matrix(X, "X", (plant.n, pattern.r), hint="X is n × r")
     U = as_matrix(U, "U", (plant.n_u, pattern.r), hint="U is n_u × r")

@@ -19,12 +19,12 @@ import numpy as np
 
 from .._arrays import frozen
 from .._timebase import require_continuous
-from ..linalg.care_pair import CareProblem, care_pair
+from ..linalg.care_pair import CareProblem, Later, care_pair
 from ..linalg.riccati import CareSolution
 from ..normalize import RegularForm, regular_form
 from ..plant import GeneralizedPlant
 
-__all__ = ["RiccatiPair", "riccati_pair"]
+__all__ = ["RiccatiPair", "riccati_pair", "riccati_pair_then", "user_K"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,7 +67,7 @@ class RiccatiPair:
     @cached_property
     def K(self) -> np.ndarray:
         """𝒦 in the user's signals, ``u = 𝒦x`` (the paper's sign)."""
-        return self.lqr.K if self.form.exact else frozen(self.form.S_u @ self.lqr.K)
+        return user_K(self.form, self.lqr)
 
     @cached_property
     def F(self) -> np.ndarray:
@@ -95,13 +95,32 @@ def riccati_pair(
     TimebaseError
         If the plant is discrete (its pair is :func:`~patterngen.design.discrete_h2.dare_pair`).
     """
+    return riccati_pair_then(plant, (None, None), backend=backend, form=form)[0]
+
+
+def riccati_pair_then(
+    plant: GeneralizedPlant,
+    then: tuple,
+    *,
+    backend: str = "auto",
+    form: RegularForm | None = None,
+) -> tuple[RiccatiPair, Later | None, Later | None]:
+    """:func:`riccati_pair`, and ``then = (after 𝒫, after 𝒬)`` run on each normalized
+    :class:`~patterngen.linalg.CareSolution` in the process that solved it
+    (:func:`~patterngen.linalg.care_pair.care_pair`); their outcomes as two ``Later``."""
     require_continuous(plant, "continuous Theorem 2 (the CARE pair (47))")
     form = regular_form(plant) if form is None else form
     p = form.plant
     S_c, S_f = form.cross_terms  # C1ᵀD1', B1D2'ᵀ (None under Assumption 3)
-    lqr, kal = care_pair(
+    lqr, kal, after_lqr, after_kal = care_pair(
         CareProblem(p.A, p.B2, p.C1.T @ p.C1, None, S_c, "Riccati equation (47) for 𝒫"),
         CareProblem(p.A.T, p.C2.T, p.B1 @ p.B1.T, None, S_f, "Riccati equation (47) for 𝒬"),
         backend=backend,
+        then=then,
     )
-    return RiccatiPair(form, lqr, kal)
+    return RiccatiPair(form, lqr, kal), after_lqr, after_kal
+
+
+def user_K(form: RegularForm, lqr: CareSolution) -> np.ndarray:
+    """𝒦 in the user's signals from the normalized LQR solution (``𝒦 = S_u𝒦'``)."""
+    return lqr.K if form.exact else frozen(form.S_u @ lqr.K)

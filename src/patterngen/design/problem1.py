@@ -53,7 +53,7 @@ import scipy.optimize as so
 from threadpoolctl import threadpool_limits
 
 from ..errors import ConditioningWarning, DimensionError, PatterngenError, VerificationError
-from ..regulator import regulator_residual, solve_regulator
+from ..regulator import regulator_residual
 from .result import DesignResult
 from .riccati import Theorem2Setup, design_at, prepare
 
@@ -186,8 +186,8 @@ def design_problem1(
             "xu='optimal' optimizes over the solution set of (9) with Π = Cp X + Dp U: it "
             "needs the pattern's Π and the plant's Cp"
         )
-    setup = prepare(plant, pattern, riccati_backend=riccati_backend)
-    sol = solve_regulator(plant, pattern, K=setup.pair.K)
+    setup = prepare(plant, pattern, riccati_backend=riccati_backend, regulator=True)
+    sol = setup.regulator.get()
     k = sol.dimension
     Xb, Ub = sol.X_basis, sol.U_basis
     scale = max(1.0, float(np.sqrt(np.sum(sol.X**2) + np.sum(sol.U**2))))

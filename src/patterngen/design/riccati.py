@@ -28,16 +28,18 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
 from .._arrays import frozen
 from ..analysis.transient import transient_cost
 from ..errors import ConditioningWarning, RiccatiError, VerificationError
+from ..linalg.care_pair import Later, prestart
 from ..normalize import RegularForm, regular_form
 from ..pattern import TargetPattern
 from ..plant import GeneralizedPlant
-from ..regulator import dual_regulator_residual
+from ..regulator import RegulatorSolutionSet, dual_regulator_residual, solve_regulator
 from .accuracy import (
     LOOSE,
     cost_floor,
@@ -49,9 +51,9 @@ from .accuracy import (
 )
 from .common import check_types, resolve_xu
 from .controller import controller_48
-from .h2 import RiccatiPair, riccati_pair
+from .h2 import RiccatiPair, riccati_pair_then, user_K
 from .result import DesignResult
-from .vtilde import VtildeProblem, varrho_normalized
+from .vtilde import VtildeProblem, dual_part_after_kalman, varrho_normalized
 
 __all__ = ["Theorem2Setup", "design_at", "design_riccati", "prepare", "varrho"]
 
@@ -100,6 +102,9 @@ class Theorem2Setup:
         𝒫, 𝒬 and the cross-term gains of (47).
     vtilde : VtildeProblem
         The Ṽ least-squares problem with its (X, U)-independent parts precomputed.
+    regulator : Later or None
+        ``prepare(..., regulator=True)``: the solution set of (9) (or the error solving
+        it raised), computed with 𝒦 right after 𝒫.
     """
 
     plant: GeneralizedPlant
@@ -107,34 +112,58 @@ class Theorem2Setup:
     form: RegularForm
     pair: RiccatiPair
     vtilde: VtildeProblem
+    regulator: Later | None = None
 
     def normalized_U(self, U: np.ndarray) -> np.ndarray:
         """``U' = S_u⁻¹U`` (U itself when nothing was rescaled)."""
         return U if self.form.exact else self.form.S_u_inv @ U
 
 
-def prepare(plant, pattern, *, riccati_backend: str = "auto") -> Theorem2Setup:
-    """Check the assumptions that do not involve (X, U) and solve the Riccati pair (47)."""
+def prepare(
+    plant, pattern, *, riccati_backend: str = "auto", regulator: bool = False
+) -> Theorem2Setup:
+    """Check the assumptions that do not involve (X, U) and solve the Riccati pair (47).
+
+    With ``regulator``, (9) is solved with 𝒦 too (:attr:`Theorem2Setup.regulator`). Each
+    piece of work that needs one Riccati solution only runs right after it, in the process
+    that solved it (``care_pair``'s ``then``): (9) after 𝒫, the 𝒬-part of the Ṽ problem
+    after 𝒬, so that the CARE helper and this process finish together.
+    """
     check_types(plant, pattern)
+    prestart(plant.n)  # the CARE helper's start overlaps the work below (care_pair)
     form = regular_form(plant)  # RankDeficiencyError for a singular plant
-    plant.assumptions(only=("3(ii)", "2(ii)")).require("3(ii)", "2(ii)")
-    pair = riccati_pair_or_named_cause(plant, riccati_backend, form)
     p = form.plant
-    vt = VtildeProblem(p.A, p.B1, p.C2, p.D2, pattern.Lam, pair.P, pair.K_n, pair.Q, pair.F_n)
-    return Theorem2Setup(plant, pattern, form, pair, vt)
+    then = (
+        partial(_regulator_after_lqr, plant, pattern, form) if regulator else None,
+        partial(dual_part_after_kalman, p.A, p.B1, p.C2, p.D2, pattern.Lam),
+    )
+    pair, solved, dual = riccati_pair_or_named_cause(plant, riccati_backend, form, then)
+    vt = VtildeProblem(
+        p.A, p.B1, p.C2, p.D2, pattern.Lam, pair.P, pair.K_n, pair.Q, pair.F_n, dual=dual.get()
+    )
+    return Theorem2Setup(plant, pattern, form, pair, vt, solved)
 
 
-def riccati_pair_or_named_cause(plant, backend: str, form):
-    """The Riccati pair (47); if it has no verified stabilizing solution, the cause named.
+def _regulator_after_lqr(plant, pattern, form, lqr) -> RegulatorSolutionSet:
+    """(9) solved with the user-signal 𝒦 of the LQR solution (``then`` of the pair)."""
+    return solve_regulator(plant, pattern, K=user_K(form, lqr))
 
-    Assumption 3(i) (on the reduced pairs of a regular plant) is what the paper assumes for
-    these equations; it is checked when they fail, to name the mode, rather than up front:
-    a regular plant's 3(i) costs two more Schur forms, and the verified stabilizing
-    solutions are what the design needs (3(i) is sufficient for them, not necessary).
+
+def riccati_pair_or_named_cause(plant, backend: str, form, then=(None, None)):
+    """The Riccati pair (47) and the ``then`` outcomes; if it has no verified stabilizing
+    solution, the cause named.
+
+    Assumptions 3(ii) and 2(ii) ((A, B2) stabilizable, (C2, A) detectable) and 3(i) (on
+    the reduced pairs of a regular plant) are checked when the equations fail, to name the
+    mode, not up front: each costs a Schur form, and verified stabilizing solutions imply
+    3(ii) and 2(ii) (A + B2𝒦 and A + 𝓕C2 are Hurwitz, checked by ``care``) and 2(i)'s
+    stabilizability of (A, [B2, −X]) (more columns than B2). 3(i) is what the paper
+    assumes for the equations: sufficient for their stabilizing solutions, not necessary.
     """
     try:
-        return riccati_pair(plant, backend=backend, form=form)
+        return riccati_pair_then(plant, then, backend=backend, form=form)
     except RiccatiError:
+        plant.assumptions(only=("3(ii)", "2(ii)")).require("3(ii)", "2(ii)")
         plant.assumptions(only=("3(i)",)).require("3(i)")
         raise
 
@@ -151,15 +180,17 @@ def design_riccati(
     """Theorem 2 design for a regular plant; see :func:`patterngen.design` for the parameters."""
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
-    setup = prepare(plant, pattern, riccati_backend=riccati_backend)
-    X, U, reg = resolve_xu(plant, pattern, X, U, K=setup.pair.K)
+    solve = X is None and U is None
+    setup = prepare(plant, pattern, riccati_backend=riccati_backend, regulator=solve)
+    X, U, reg = resolve_xu(plant, pattern, X, U, solved=setup.regulator)
     return design_at(setup, X, U, reg, verify=verify)
 
 
 def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> DesignResult:
     """The Theorem 2 design at a given solution (X, U) of (9), ``reg`` its residuals."""
     plant, pattern, form, pair = setup.plant, setup.pattern, setup.form, setup.pair
-    plant.assumptions(X, only=("2(i)",)).require("2(i)")
+    # 2(i): (A, [B2, −X]) is stabilizable because (A, B2) is (the verified 𝒦 of (47));
+    # the regulator-equation part of 2(i) is ``reg``, checked by the caller.
     p, P, Q = form.plant, pair.P, pair.Q
     K, F = pair.K_n, pair.F_n  # 𝒦', 𝓕' (normalized signals)
     Un = setup.normalized_U(U)  # U' = S_u⁻¹U

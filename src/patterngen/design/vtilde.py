@@ -50,7 +50,14 @@ from scipy.linalg import lapack
 from ..errors import VerificationError
 from ..regulator import dual_regulator_basis
 
-__all__ = ["VtildeProblem", "VtildeSolution", "varrho_normalized"]
+__all__ = [
+    "DualPart",
+    "VtildeProblem",
+    "VtildeSolution",
+    "dual_part",
+    "dual_part_after_kalman",
+    "varrho_normalized",
+]
 
 
 def varrho_normalized(B1, C1, D1, D2, X, U, Y, V, P, Q, K, F) -> tuple[float, float]:
@@ -94,6 +101,37 @@ class VtildeSolution:
     residual: np.ndarray
 
 
+@dataclass(frozen=True, eq=False)
+class DualPart:
+    """The parts of :class:`VtildeProblem` that need only 𝒬 and 𝓕' (not 𝒫, not (X, U)).
+
+    A design computes them right after the Kalman equation, in the process that solved it
+    (:func:`patterngen.linalg.care_pair.care_pair`'s ``then``).
+    """
+
+    Yb: np.ndarray  # (m, r, n): Y of (25) for Ṽ = E_ij
+    Lq: np.ndarray  # 𝒬 = L_q L_qᵀ
+    Delta: np.ndarray  # Δ for Ṽ = E_ij
+    YLq: np.ndarray
+
+
+def dual_part(A, B1, C2, D2, Lam, Q, F) -> DualPart:
+    """:class:`DualPart` of the normalized data, 𝒬 and 𝓕'."""
+    r, ny, nw = Lam.shape[0], C2.shape[0], B1.shape[1]
+    m = r * ny
+    Yb = dual_regulator_basis(A, C2, Lam, F)  # (m, r, n): Y for Ṽ = E_ij
+    Lq = _psd_factor_large(Q)
+    E = np.zeros((m, r, nw))
+    for i in range(r):
+        E[i * ny : (i + 1) * ny, i, :] = D2  # Ṽ D2 for Ṽ = E_ij
+    return DualPart(Yb, Lq, Yb @ (B1 + F @ D2) - E, Yb @ Lq)  # Δ = Y(B1 + 𝓕'D2) − ṼD2
+
+
+def dual_part_after_kalman(A, B1, C2, D2, Lam, kal) -> DualPart:
+    """:func:`dual_part` from the Kalman equation's solution (𝒬 = P, 𝓕' = Kᵀ)."""
+    return dual_part(A, B1, C2, D2, Lam, kal.P, kal.K.T)
+
+
 class VtildeProblem:
     """min over Ṽ of ϱ for a fixed plant, pattern and Riccati pair (module docstring).
 
@@ -106,18 +144,11 @@ class VtildeProblem:
         𝒫, 𝒦', 𝒬, 𝓕' (normalized signals).
     """
 
-    def __init__(self, A, B1, C2, D2, Lam, P, K, Q, F):
-        r, ny, nw = Lam.shape[0], C2.shape[0], B1.shape[1]
-        m = r * ny
+    def __init__(self, A, B1, C2, D2, Lam, P, K, Q, F, *, dual: DualPart | None = None):
         self.B1, self.D2, self.P, self.K, self.Q, self.F = B1, D2, P, K, Q, F
-        self.shape = (r, ny)
-        self.Yb = dual_regulator_basis(A, C2, Lam, F)  # (m, r, n): Y for Ṽ = E_ij
-        self.Lq = _psd_factor_large(Q)
-        E = np.zeros((m, r, nw))
-        for i in range(r):
-            E[i * ny : (i + 1) * ny, i, :] = D2  # Ṽ D2 for Ṽ = E_ij
-        self.Delta = self.Yb @ (B1 + F @ D2) - E  # Δ for Ṽ = E_ij
-        self.YLq = self.Yb @ self.Lq
+        self.shape = (Lam.shape[0], C2.shape[0])
+        d = dual_part(A, B1, C2, D2, Lam, Q, F) if dual is None else dual
+        self.Yb, self.Lq, self.Delta, self.YLq = d.Yb, d.Lq, d.Delta, d.YLq
         self._tr_p = np.sum(B1 * (P @ B1))  # tr(B1ᵀ𝒫B1)
         self._tr_q = np.sum(K * (K @ Q))  # tr(𝒦𝒬𝒦ᵀ)
         self.h2 = float(self._tr_p + self._tr_q)  # ϱ(0, 0)

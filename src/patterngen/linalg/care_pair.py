@@ -3,17 +3,50 @@
 :func:`care_pair` is the one place where a design solves its pair of Riccati equations,
 so that how the pair is scheduled (one after the other, or concurrently) is decided here
 and nowhere else.
+
+Concurrently means: the first equation is solved in a persistent helper process
+(:mod:`patterngen.linalg.worker`) while this process solves the second; one child, started
+on first use and reused by every later design. The SLICOT binding holds the GIL, so
+threads would not overlap. Both equations are solved with one BLAS thread, on either
+path, so the answer does not depend on the schedule: ``P``, ``K``, the residual and the
+closed-loop eigenvalues are the same to the last bit whichever path ran.
+
+Measured on the 2-core benchmark machine (SLICOT, the oscillator chain, design wall time
+against its two CAREs one after the other in one process; benchmarks/bench_care_pair.py):
+see :data:`CONCURRENT_MIN_N` and :data:`COLD_START_MIN_N`.
 """
 
 from __future__ import annotations
 
+import os
+import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
+from . import care_backends, worker
 from .riccati import CareSolution, care
 
-__all__ = ["CareProblem", "care_pair"]
+__all__ = [
+    "COLD_START_MIN_N",
+    "CONCURRENT_MIN_N",
+    "CareProblem",
+    "Later",
+    "care_pair",
+    "prestart",
+]
+
+#: Below this state dimension the pair is solved one after the other: sending the data to
+#: the helper and back costs more than the overlap saves. MEASURED: see bench_care_pair.
+CONCURRENT_MIN_N = 60
+#: From this size a pair is handed to a helper that is still starting (~1 s: a fresh
+#: interpreter importing numpy, scipy and SLICOT; the task goes through a spool file, so
+#: the start overlaps this process's solve, and one CARE here already takes longer).
+#: Below it the first pair of a process runs sequentially and the helper is ready for the
+#: next one.
+COLD_START_MIN_N = 400
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,15 +65,171 @@ class CareProblem:
         return care(self.A, self.B, self.Q, self.R, self.S, backend=backend, name=self.name)
 
 
+@dataclass(frozen=True, eq=False)
+class Later:
+    """What a ``then`` callable of :func:`care_pair` returned, or the exception it raised.
+
+    The exception is kept, not raised, so that the caller raises it where the sequential
+    code would have: after both equations' own errors.
+    """
+
+    value: object = None
+    error: BaseException | None = None
+
+    def get(self):
+        """The value, or raise the stored exception."""
+        if self.error is not None:
+            raise self.error
+        return self.value
+
+
+def _later(then, sol: CareSolution) -> Later | None:
+    if then is None:
+        return None
+    try:
+        return Later(then(sol))
+    except Exception as e:  # kept for the caller (Later.get)
+        return Later(error=e)
+
+
+def _solve_then(problem: CareProblem, backend: str, then) -> tuple[CareSolution, Later | None]:
+    sol = problem.solve(backend)
+    return sol, _later(then, sol)
+
+
 def care_pair(
-    first: CareProblem, second: CareProblem, *, backend: str = "auto"
-) -> tuple[CareSolution, CareSolution]:
-    """Solve two independent CAREs; each answer is verified by :func:`care`.
+    first: CareProblem,
+    second: CareProblem,
+    *,
+    backend: str = "auto",
+    concurrent: bool | None = None,
+    then: tuple[Callable | None, Callable | None] | None = None,
+) -> tuple[CareSolution, CareSolution] | tuple[CareSolution, CareSolution, Later, Later]:
+    """Solve two independent CAREs, concurrently when that pays; each is verified by :func:`care`.
+
+    Parameters
+    ----------
+    first, second : CareProblem
+        The two equations; ``first`` goes to the helper process on the concurrent path.
+    backend : {"auto", "scipy", "slicot", "sign"}
+        The back end of both solves (see :func:`care`); a fallback to scipy stays inside
+        :func:`care`, in whichever process it happens.
+    concurrent : bool, optional
+        ``True``: use the helper process whatever the size; ``False``: one after the
+        other in this process. By default the environment variable
+        ``PATTERNGEN_CARE_WORKERS`` decides (``0`` or ``1`` as False or True), and
+        without it the size: concurrent from :data:`CONCURRENT_MIN_N` states up. Where no
+        helper can run (a daemonic process, a Dask worker, a failed start) the pair is
+        solved sequentially, silently — with one RuntimeWarning per process if
+        ``concurrent=True`` asked for it; :func:`patterngen.linalg.worker.status` says why.
+    then : (callable or None, callable or None), optional
+        Work that needs only one of the solutions: ``then[i](solution_i)`` runs right
+        after equation ``i``, in the process that solved it (so the helper does more than
+        its CARE, and the two processes finish together). Each must be picklable (a
+        module-level function or a :func:`functools.partial` of one). Its result, or its
+        exception, comes back as a :class:`Later`.
+
+    Returns
+    -------
+    (CareSolution, CareSolution) or (CareSolution, CareSolution, Later, Later)
+        The solutions of ``first`` and ``second``, bit-identical on both paths (both are
+        solved with one BLAS thread), and with ``then`` the two :class:`Later` (None for
+        a side without one).
+
+    Raises
+    ------
+    RiccatiError
+        As :func:`care` would, for ``first`` before ``second``: the same type and message
+        on both paths. Warnings (e.g. :class:`~patterngen.errors.RiccatiFallbackWarning`)
+        reach the caller as warnings, those of ``first`` first.
 
     Examples
     --------
     >>> one = CareProblem(np.eye(1), np.eye(1), np.zeros((1, 1)))
     >>> [float(s.P[0, 0]) for s in care_pair(one, one)]
     [2.0, 2.0]
+    >>> a, b = care_pair(one, one, concurrent=True)  # the first in the helper process
+    >>> float(a.P[0, 0]), bool(np.array_equal(a.P, b.P))
+    (2.0, True)
     """
-    return first.solve(backend), second.solve(backend)
+    t1, t2 = (None, None) if then is None else then
+    mode = _mode(concurrent)
+    n = max(first.A.shape[0], second.A.shape[0])
+    with _one_blas_thread():
+        outcomes = None
+        if mode is True or (mode is None and n >= CONCURRENT_MIN_N):
+            outcomes = worker.run(
+                (_solve_then, (first, backend, t1)),
+                (_solve_then, (second, backend, t2)),
+                wait=mode is True or n >= COLD_START_MIN_N,
+            )
+            if mode is True and worker.status().state == "unavailable":
+                _warn_once_unavailable()
+        if outcomes is not None:
+            (a, la), (b, lb) = _replay(*outcomes)
+        else:
+            a, b = first.solve(backend), second.solve(backend)
+            la, lb = _later(t1, a), _later(t2, b)
+    return (a, b) if then is None else (a, b, la, lb)
+
+
+def prestart(n: int) -> None:
+    """Start the helper now if a pair of size ``n`` would use it (its start then overlaps
+    the caller's work before :func:`care_pair`; a design calls this on entry)."""
+    if _mode(None) is not False and n >= CONCURRENT_MIN_N:
+        worker.prestart()
+
+
+def _mode(concurrent: bool | None) -> bool | None:
+    if concurrent is not None:
+        return bool(concurrent)
+    value = os.environ.get(worker.ENV, "").strip().lower()
+    if value in ("", "auto"):
+        return None
+    if value in ("0", "1"):
+        return value == "1"
+    raise ValueError(f"{worker.ENV} should be 0, 1 or auto, got {value!r}")
+
+
+def _replay(first: worker.Outcome, second: worker.Outcome):
+    """Issue the warnings and raise the error as the sequential path would have."""
+    for outcome in (first, second):
+        for message in outcome.warnings:
+            warnings.warn(message, stacklevel=2)  # where care() puts its own: this module
+        if outcome.error is not None:
+            raise outcome.error
+    sol, later = first.value
+    return (_frozen(sol), later), second.value
+
+
+def _frozen(sol: CareSolution) -> CareSolution:
+    """Unpickled arrays are read-only already; make sure, as :func:`care` promises."""
+    for a in (sol.P, sol.K, sol.closed_loop_eigenvalues):
+        if a.flags.writeable:
+            a.setflags(write=False)
+    return sol
+
+
+_warned = False
+_controller: ThreadpoolController | None = None
+
+
+def _warn_once_unavailable() -> None:
+    global _warned
+    if not _warned:
+        _warned = True
+        why = worker.status().reason
+        warnings.warn(
+            f"care_pair(concurrent=True): no helper process ({why}); solving sequentially",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+
+
+def _one_blas_thread():
+    """Limit every loaded BLAS to one thread (the SLICOT binding's own OpenBLAS included)."""
+    global _controller
+    if _controller is None:
+        care_backends.slicot_binding()  # load it first, so that the controller covers it
+        _controller = ThreadpoolController()
+    return _controller.limit(limits=1)
