@@ -158,8 +158,11 @@ def care_pair(
     with _one_blas_thread():
         outcomes = None
         if mode is True or (mode is None and n >= CONCURRENT_MIN_N):
+            # A helper still starting (~0.5 s) gets the equation alone, and ``then[0]``
+            # runs here afterwards: the two processes still finish together.
+            warm = worker.status().state == "ready"
             outcomes = worker.run(
-                (_solve_then, (first, backend, t1)),
+                (_solve_then, (first, backend, t1 if warm else None)),
                 (_solve_then, (second, backend, t2)),
                 wait=mode is True or n >= COLD_START_MIN_N,
             )
@@ -167,6 +170,7 @@ def care_pair(
                 _warn_once_unavailable()
         if outcomes is not None:
             (a, la), (b, lb) = _replay(*outcomes)
+            la = la if warm or t1 is None else _later(t1, a)
         else:
             a, b = first.solve(backend), second.solve(backend)
             la, lb = _later(t1, a), _later(t2, b)
