@@ -367,3 +367,25 @@ def test_a_regulator_error_in_the_helper_is_raised_as_the_sequential_path_raises
             pg.design(bad, pattern)
         raised.append((str(info.value), info.value.residual))
     assert raised[0] == raised[1]
+
+
+def test_a_small_first_pair_starts_no_helper_and_the_second_does(monkeypatch):
+    worker.shutdown()
+    monkeypatch.setattr(pair_module, "_small_pairs", 0)
+    n = max(pair_module.CONCURRENT_MIN_N, 30)
+    assert n < pair_module.COLD_START_MIN_N
+    first, second = random_pair(10, n)
+    ref = care_pair(first, second, concurrent=False)
+    assert_same(care_pair(first, second), ref)
+    assert worker.status().state == "stopped"  # a one-design process pays no start
+    assert_same(care_pair(first, second), ref)
+    assert worker.status().state in ("starting", "ready")  # ready for the third
+
+
+def test_a_starting_helper_is_not_waited_for_at_shutdown():
+    worker.shutdown()
+    worker.prestart()
+    pid = worker.status().pid
+    t = time.perf_counter()
+    worker.shutdown()
+    assert time.perf_counter() - t < 0.2 and pid not in dict(children())  # killed, reaped

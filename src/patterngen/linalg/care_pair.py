@@ -157,7 +157,7 @@ def care_pair(
     n = max(first.A.shape[0], second.A.shape[0])
     with _one_blas_thread():
         outcomes = None
-        if mode is True or (mode is None and n >= CONCURRENT_MIN_N):
+        if mode is True or (mode is None and n >= CONCURRENT_MIN_N and _worth_a_helper(n)):
             # A helper still starting (~0.5 s) gets the equation alone, and ``then[0]``
             # runs here afterwards: the two processes still finish together.
             warm = worker.status().state == "ready"
@@ -178,10 +178,25 @@ def care_pair(
 
 
 def prestart(n: int) -> None:
-    """Start the helper now if a pair of size ``n`` would use it (its start then overlaps
-    the caller's work before :func:`care_pair`; a design calls this on entry)."""
-    if _mode(None) is not False and n >= CONCURRENT_MIN_N:
+    """Start the helper now if a pair of size ``n`` would use it while it is still
+    starting (its start then overlaps the caller's work before :func:`care_pair`; a
+    design calls this on entry)."""
+    if _mode(None) is not False and n >= COLD_START_MIN_N:
         worker.prestart()
+
+
+_small_pairs = 0
+
+
+def _worth_a_helper(n: int) -> bool:
+    """Below COLD_START_MIN_N the first pair of a process does not start a helper (a
+    one-design script or CLI call would only pay its start); from the second on it does,
+    and the pairs after that use it."""
+    global _small_pairs
+    if n >= COLD_START_MIN_N or worker.status().state in ("starting", "ready"):
+        return True
+    _small_pairs += 1
+    return _small_pairs > 1
 
 
 def _mode(concurrent: bool | None) -> bool | None:

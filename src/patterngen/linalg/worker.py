@@ -148,7 +148,7 @@ class _Helper:
 
     def close(self, kill: bool = False) -> None:
         try:
-            if kill:
+            if kill or not self.ready:  # a starting helper holds nothing: no wait for it
                 self.proc.kill()
             self.proc.stdin.close()  # the helper leaves its loop on EOF
             self.proc.wait(timeout=5)
