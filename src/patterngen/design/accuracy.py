@@ -17,8 +17,8 @@ attainable accuracy of the closed loop of the realization (48),
 eigenspace (X_cl = col(X, X, I), Y_cl = [Y, −Y, I]) and ``gap`` the distance of eig(Λ)
 from the transient eigenvalues eig(A + B2𝒦) ∪ eig(A + 𝓕C2) — the structural analogue of
 the separation estimate ``AdmissibilityReport.rounding_bound`` of the independent
-evaluator. When that bound is loose (> ``LOOSE``), the independent ``transient_cost`` is
-run, and two independent evaluations that agree give the tighter bound
+evaluator. When that bound is loose (> ``LOOSE`` = ``WARN_ABOVE``), the independent
+``transient_cost`` is run, and two independent evaluations that agree give the tighter bound
 ``|γ − γ_tc|/γ + rounding_bound(γ_tc)``; the smaller of the two bounds is reported.
 
 Every route sets ``accuracy``; :func:`warn_inaccurate` issues the ConditioningWarning
@@ -54,8 +54,12 @@ WARN_ABOVE = 1e-6
 #: not known even in magnitude; refused.
 REFUSE_AT = 1.0
 ZERO_REFUSE = 1e-8
-#: The cheap bound above this: tighten it with the independent transient_cost.
-LOOSE = 1e-8
+#: The cheap bound above this: tighten it with the independent transient_cost. That
+#: costs O((2n + r)³) with a large constant (410 s at n = 1600 on the chain, 3.5× the two
+#: Riccati solves), so it runs only where the cheap bound would warn; a bound below it is
+#: reported as it is (``verify="full"`` always runs the independent check). Was 1e-8 until
+#: the n = 1600 benchmark showed the chain's bound at 1.8e-8.
+LOOSE = WARN_ABOVE
 #: Costs below ZERO_RTOL · ϱ(0, 0) are zero to working accuracy (the floor).
 ZERO_RTOL = 1e-12
 _EPS = float(np.finfo(float).eps)

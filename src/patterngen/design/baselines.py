@@ -104,7 +104,7 @@ def baseline(
     form = regular_form(plant)  # RankDeficiencyError for a singular plant
     plant.assumptions(only=("3(ii)", "2(ii)")).require("3(ii)", "2(ii)")
     A, C2, Lam = plant.A, plant.C2, pattern.Lam
-    pair = riccati_pair_or_named_cause(plant, "auto", form)
+    pair, _, _ = riccati_pair_or_named_cause(plant, "auto", form)
     P, K, Q, F = pair.P, pair.K, pair.Q, pair.F  # the cross-term gains, user signals
     X, U, reg = resolve_xu(plant, pattern, X, U, K=K)
     plant.assumptions(X, only=("2(i)",)).require("2(i)")
