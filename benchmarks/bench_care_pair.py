@@ -17,9 +17,19 @@ both processes. The machine has 2 cores shared with other users, so each row giv
 1-minute load average before and after it: at a load above ~1 the second core is busy
 elsewhere and no overlap can show.
 
-Measured (2-core Xeon VM, SLICOT; medians [min, max]):
+Measured (2-core Xeon VM, SLICOT, load average 1.2–1.5 from other users; medians
+[min, max]; the full tables are in RESULTS.md):
 
-MEASURED TABLES GO HERE
+* transfer: 0.67 ms at n = 100, 5.5 ms at 400, 23 ms at 800, 167 ms [90, 195] at 1600
+  (82 MiB both ways);
+* crossover (care_pair alone, helper warm): 0.84 [0.66, 1.05] at n = 10, 0.65 at 20,
+  0.60 at 40, 0.55 at 60, 0.53–0.54 from 100 to 200: CONCURRENT_MIN_N = 20;
+* design / 2 care(): 0.71 at n = 100, 0.58 at 200, 0.75 at 400 (noisy: [0.57, 0.76]),
+  0.556 [0.555, 0.572] at 800 (CPU ratio 0.552); first design of a process, helper
+  cold: 2.2 at 200, 0.80 at 400, 0.68 at 800: COLD_START_MIN_N = 400.
+* n = 1600 first measured 4.1: the design's cheap accuracy bound (1.8e-8) was above the
+  old threshold 1e-8 for the independent transient_cost, which took 410 s of the 482 s
+  (profile). The check now runs only where the bound would warn (accuracy.LOOSE).
 """
 
 from __future__ import annotations

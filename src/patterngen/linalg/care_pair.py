@@ -11,9 +11,17 @@ threads would not overlap. Both equations are solved with one BLAS thread, on ei
 path, so the answer does not depend on the schedule: ``P``, ``K``, the residual and the
 closed-loop eigenvalues are the same to the last bit whichever path ran.
 
-Measured on the 2-core benchmark machine (SLICOT, the oscillator chain, design wall time
-against its two CAREs one after the other in one process; benchmarks/bench_care_pair.py):
-see :data:`CONCURRENT_MIN_N` and :data:`COLD_START_MIN_N`.
+A design hands each process more than its CARE (``then``): the helper solves (9) with 𝒦
+right after 𝒫, this process the 𝒬-part of the Ṽ problem right after 𝒬, so both finish
+together. Measured on the 2-core benchmark machine (SLICOT, the oscillator chain, one
+BLAS thread, ``python -m benchmarks.bench_care_pair``; medians, load average ~1.2):
+
+* ``care_pair`` alone, helper warm, concurrent / sequential: 0.84 at n = 10 (the spread
+  reaches 1.05), 0.65 at 20, 0.55–0.60 from 40 up — see :data:`CONCURRENT_MIN_N`;
+* a whole ``pg.design`` against its two ``care()`` one after the other in one process:
+  0.58 at n = 200, 0.556 at 800 (the CPU-time ratio, which other users' load does not
+  affect: 0.552), and the first design of a process (helper cold) 0.68 at 800, 0.80 at
+  400, 2.2 at 200 — see :data:`COLD_START_MIN_N`; n = 1600: benchmarks/RESULTS.md.
 """
 
 from __future__ import annotations
@@ -38,14 +46,17 @@ __all__ = [
     "prestart",
 ]
 
-#: Below this state dimension the pair is solved one after the other: sending the data to
-#: the helper and back costs more than the overlap saves. MEASURED: see bench_care_pair.
-CONCURRENT_MIN_N = 60
-#: From this size a pair is handed to a helper that is still starting (~1 s: a fresh
-#: interpreter importing numpy, scipy and SLICOT; the task goes through a spool file, so
-#: the start overlaps this process's solve, and one CARE here already takes longer).
-#: Below it the first pair of a process runs sequentially and the helper is ready for the
-#: next one.
+#: Below this state dimension the pair is solved one after the other. The measured
+#: crossover is below it (at n = 10 the concurrent pair takes 0.84 of the sequential one,
+#: with repetitions up to 1.05; at 20, 0.65 [0.61, 0.94]); below 20 the saving is under
+#: 2 ms per design, not worth a second process.
+CONCURRENT_MIN_N = 20
+#: From this size a pair is handed to a helper that is still starting (0.45–0.56 s
+#: measured: a fresh interpreter importing numpy, scipy, SLICOT and patterngen). It gets
+#: its equation through a spool file, so its start overlaps this process's solve; the
+#: measured first design of a process is 0.80 of sequential at n = 400 and 2.2 at 200.
+#: Below it the first pair of a process runs sequentially (the second starts the helper,
+#: the third uses it).
 COLD_START_MIN_N = 400
 
 

@@ -15,7 +15,7 @@ How the helper is started, and why:
   the caller does while the helper works: the results are bit-identical to a one-thread
   solve here, and two processes on two cores are not oversubscribed.
 * Data goes through the helper's stdin/stdout as pickles (protocol 5). At n = 1600 a CARE
-  is ~40 MiB in and ~20 MiB out; pickling and the pipe cost ~0.1 s of a 50 s solve
+  is ~82 MiB both ways; pickling and the pipe cost 0.09–0.2 s of a ~60 s solve
   (benchmarks/bench_care_pair.py), so shared memory, with its clean-up, is not worth it.
 * The helper ignores SIGINT (the caller owns its life), leaves when its stdin closes (so
   it never outlives this process), is closed and reaped at exit, and is forgotten by a
@@ -59,7 +59,7 @@ __all__ = [
 #: measured rule of :func:`~patterngen.linalg.care_pair.care_pair`.
 ENV = "PATTERNGEN_CARE_WORKERS"
 #: Longest wait [s] for a starting helper (it imports numpy, scipy and the SLICOT binding;
-#: 0.8–1.3 s measured on the 2-core benchmark machine).
+#: 0.45–0.56 s measured on the 2-core benchmark machine).
 START_TIMEOUT = 120.0
 #: After this many failed starts or crashes, the helper is not tried again in this process.
 MAX_FAILURES = 2
