@@ -181,8 +181,8 @@ def test_errors_and_warnings_reach_the_caller_as_on_the_sequential_path(pair):
 def test_a_warning_in_the_helper_is_a_warning_here():
     # A RiccatiFallbackWarning issued in the helper (after its CARE, through ``then``; a
     # module-level callable, so that the helper can unpickle it) arrives as on the
-    # sequential path: same category, same message, in order. (The search-found CARE on
-    # which SLICOT fell back to scipy no longer falls back with this SLICOT build.)
+    # sequential path: same category, same message, in order (whatever the SLICOT build
+    # does with the search-found CARE of the next test).
     warn = functools.partial(warnings.warn, category=RiccatiFallbackWarning)
     outcomes = []
     for concurrent in (False, True):
@@ -192,6 +192,21 @@ def test_a_warning_in_the_helper_is_a_warning_here():
         outcomes.append([(w.category, str(w.message)) for w in caught])
     assert worker.status().state == "ready"
     assert outcomes[0] == outcomes[1] and [c for c, _ in outcomes[0]] == [RiccatiFallbackWarning]
+
+
+def test_a_fallback_warning_in_the_helper_is_a_warning_here():
+    # a badly scaled CARE on which SLICOT misses rtol and scipy does not (found by search)
+    rng = np.random.default_rng(99)
+    A, B, C = rng.standard_normal((6, 6)), rng.standard_normal((6, 1)), rng.standard_normal((2, 6))
+    t = 10.0 ** rng.uniform(-3, 3, 6)
+    hard = CareProblem(A * t[:, None] / t[None, :], B * t[:, None], (C / t).T @ (C / t))
+    sequential = _outcome((hard, GOOD), False)
+    if not any(c is RiccatiFallbackWarning for c, _ in sequential[1]):
+        pytest.skip("this installation's SLICOT solves the case without falling back")
+    assert _outcome((hard, GOOD), True) == sequential
+    with pytest.warns(RiccatiFallbackWarning, match="falling back to scipy"):
+        a = care_pair(hard, GOOD, concurrent=True)
+    assert a[0].backend == "scipy"
 
 
 def test_no_processes_leak_over_many_calls():
