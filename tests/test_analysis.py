@@ -159,3 +159,18 @@ def test_eigenvectors_of_a_large_norm_closed_loop_are_found():
     wrong = pg.check_admissible(plant, pattern, res.controller, X=Xw)
     assert not wrong.admissible and wrong.condition == "state pattern"
     assert 1e-7 < rep.rounding_bound < 1e-2
+
+
+def test_a_nearly_singular_transient_lyapunov_equation_is_said_in_our_words():
+    import warnings
+
+    from patterngen.analysis.discrete import ContinuousSplit
+    from patterngen.errors import ConditioningWarning
+
+    As = np.array([[-1e-18, 1.0], [-1.0, -1e-18]])  # stable, λ + λ̄ below rounding
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ContinuousSplit.h2(As, np.eye(2), np.eye(2), np.zeros((2, 2)), 1.0)
+    kinds = [w.category for w in caught]
+    assert kinds == [ConditioningWarning], [str(w.message) for w in caught]
+    assert "nearly singular" in str(caught[0].message)

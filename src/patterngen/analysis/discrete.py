@@ -34,6 +34,8 @@ import warnings
 import numpy as np
 import scipy.linalg as sla
 
+from ..errors import ConditioningWarning
+
 __all__ = ["ContinuousSplit", "DiscreteSplit", "split_for"]
 
 
@@ -86,7 +88,17 @@ class ContinuousSplit:
             return math.inf, (
                 "infinite: the transient has a direct term D1·D_K·D2 ≠ 0 (an impulse in z)"
             )
-        Wc = sla.solve_continuous_lyapunov(As, -Bs @ Bs.T)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            Wc = sla.solve_continuous_lyapunov(As, -Bs @ Bs.T)
+        if any("eigenvalue pair" in str(w.message) for w in caught):  # scipy's own words
+            warnings.warn(
+                "transient_cost: the transient's Lyapunov equation is nearly singular (two "
+                "transient eigenvalues sum to about zero: poles near the imaginary axis); "
+                "scipy solved a perturbed equation, so the cost is approximate",
+                ConditioningWarning,
+                stacklevel=3,
+            )
         return float(np.trace(Cs @ Wc @ Cs.T)), ""
 
 

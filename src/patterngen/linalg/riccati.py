@@ -204,7 +204,12 @@ def refine(A, B, Q, R, S, P, *, steps: int = 2, target: float = 1e-13) -> np.nda
         if S is not None:
             rhs = rhs + S @ K + K.T @ S.T
         try:
-            Pn = sla.solve_continuous_lyapunov(Ak.T, -rhs)
+            with warnings.catch_warnings():
+                # scipy perturbs a singular Lyapunov operator (A + BK not stabilizing: a
+                # candidate that verification rejects anyway) and says so; the step is
+                # judged by its residual below, and the result by _verified.
+                warnings.filterwarnings("ignore", "Input .* eigenvalue pair", RuntimeWarning)
+                Pn = sla.solve_continuous_lyapunov(Ak.T, -rhs)
         except (np.linalg.LinAlgError, ValueError):
             break
         Pn = (Pn + Pn.T) / 2
