@@ -88,6 +88,12 @@ def random_regular_plant(rng, n, nu, ny, *, share=None, Cp_rows=0):
     Sy = np.eye(ny) + 0.5 * rng.standard_normal((ny, ny))  # D2 → Sy D2
     Kc = 0.5 * rng.standard_normal((nu, n))  # D1ᵀC1 = Suᵀ Kc
     Lc = 0.5 * rng.standard_normal((n, ny))  # B1D2ᵀ = Lc Syᵀ
+    return weighted(b, Su, Sy, Kc, Lc)
+
+
+def weighted(b, Su, Sy, Kc, Lc):
+    """A normalized plant ``b`` with weights and cross terms: D1 → D1Su, C1 → C1 + D1Kc,
+    D2 → SyD2, B1 → B1 + LcD2 (a regular plant: D1ᵀD1 ≠ I, D2D2ᵀ ≠ I, both cross terms)."""
     return pg.GeneralizedPlant(
         A=b.A,
         B1=b.B1 + Lc @ b.D2,

@@ -24,6 +24,7 @@ import pytest
 from threadpoolctl import threadpool_limits
 
 import patterngen as pg
+from conftest import weighted
 from patterngen.errors import RiccatiError, RiccatiFallbackWarning
 from patterngen.linalg import care_pair as pair_module
 from patterngen.linalg import worker
@@ -98,17 +99,7 @@ def _weighted(plant, seed=3):
     Sy = np.diag(rng.uniform(0.1, 1.0, plant.n_y))
     Kc = 0.1 * rng.standard_normal((plant.n_u, plant.n))
     Lc = 0.1 * rng.standard_normal((plant.n, plant.n_y))
-    return pg.GeneralizedPlant(
-        A=plant.A,
-        B1=plant.B1 + Lc @ Sy @ plant.D2,
-        B2=plant.B2,
-        C1=plant.C1 + plant.D1 @ Kc,
-        D1=plant.D1 @ Su,
-        C2=plant.C2,
-        D2=Sy @ plant.D2,
-        Cp=plant.Cp,
-        Dp=plant.Dp,
-    )
+    return weighted(plant, Su, Sy, Kc, Lc @ Sy)  # B1 += Lc Sy D2, as benchmarks/suite.py
 
 
 @pytest.mark.parametrize("weighted", [False, True])

@@ -181,7 +181,8 @@ def care_pair(
                 _warn_once_unavailable()
         if outcomes is not None:
             (a, la), (b, lb) = _replay(*outcomes)
-            la = la if warm or t1 is None else _later(t1, a)
+            if not warm:  # then[0] was kept here
+                la = _later(t1, a)
         else:
             a, b = first.solve(backend), second.solve(backend)
             la, lb = _later(t1, a), _later(t2, b)
