@@ -22,7 +22,7 @@ from threadpoolctl import threadpool_limits
 
 import patterngen as pg
 from patterngen.design.problem1 import gamma_star
-from patterngen.design.riccati import prepare
+from patterngen.design.theorem2.pipeline import prepare
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from conftest import random_lam, random_regular_plant

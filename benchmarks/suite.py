@@ -7,7 +7,7 @@ from threadpoolctl import threadpool_limits
 
 import patterngen as pg
 from patterngen.linalg import care
-from patterngen.linalg import care_backends as cb
+from patterngen.linalg import backends as cb
 from patterngen.linalg.riccati import choose_backend
 from patterngen.systems.chain import oscillator_chain
 
@@ -52,7 +52,7 @@ def regular_chain(n: int):
 def _two_cares(plant, backend):
     """The design's two Riccati equations (47), one after the other, as the design poses
     them (normalized signals, cross terms when present)."""
-    from patterngen.normalize import regular_form
+    from patterngen.problem.normalize import regular_form
 
     f = regular_form(plant)
     p = f.plant

@@ -76,7 +76,7 @@ resp.plot()
 # Hand it to MATLAB
 # -----------------
 # ``patterngen design spec.json --save K.mat`` writes the same file; in Python,
-# :mod:`patterngen.exchange` gives the bytes. In MATLAB: ``S = load('K.mat'); K =
+# :mod:`patterngen.io.exchange` gives the bytes. In MATLAB: ``S = load('K.mat'); K =
 # ss(S.A, S.B, S.C, S.D);`` is the controller from y to u (``u = +𝒦x``).
 from patterngen import exchange  # noqa: E402
 

@@ -28,8 +28,10 @@ continuous = pg.design(plant, pattern, X=X, U=U)
 plant_d, pattern_d, X_d, U_d = sd.sampled_problem("v", T)  # pg.c2d + (9) in discrete time
 discrete = pg.design(plant_d, pattern_d, X=X_d, U=U_d)
 print(discrete.summary())
-print(f"\ncontinuous γ* = {continuous.cost:.6g};  discrete γ* at T = {T * 1e3:g} ms = "
-      f"{discrete.cost:.6g};  direct term ‖D‖ = {discrete.details['direct_term_norm']:.3g}")
+print(
+    f"\ncontinuous γ* = {continuous.cost:.6g};  discrete γ* at T = {T * 1e3:g} ms = "
+    f"{discrete.cost:.6g};  direct term ‖D‖ = {discrete.details['direct_term_norm']:.3g}"
+)
 
 # %%
 # The continuous controller discretized by python-control (ZOH, Tustin) on the same
@@ -38,9 +40,11 @@ for periods in ((0.005, 0.02, 0.05),):
     cmp = sd.comparison(periods=periods)
     for i, Ti in enumerate(periods):
         d, z, t = (cmp.loops[k][i] for k in ("discrete", "zoh", "tustin"))
-        print(f"T = {Ti * 1e3:4g} ms: discrete optimum admissible {d.admissible}, "
-              f"ZOH admissible {z.admissible} (pattern rate {z.rate:.2g}/s), "
-              f"Tustin admissible {t.admissible} (rate {t.rate:.2g}/s)")
+        print(
+            f"T = {Ti * 1e3:4g} ms: discrete optimum admissible {d.admissible}, "
+            f"ZOH admissible {z.admissible} (pattern rate {z.rate:.2g}/s), "
+            f"Tustin admissible {t.admissible} (rate {t.rate:.2g}/s)"
+        )
 
 # %%
 # The same impulse on the pendulum, d = 0.6 δ(t), in both loops: the continuous design

@@ -94,7 +94,10 @@ def dare_ld(A, B, Q, R, S):
 
     def step(P, Res):
         Ak = _f(A + B @ gain(P))  # Hewer: A_kᵀ δ A_k − δ = −Res
-        return sla.solve_discrete_lyapunov(Ak.T, _f(Res))
+        # the Kronecker ("direct") method: scipy's default for n > 10 is a bilinear
+        # transformation, which loses the digits of modes near the unit circle
+        method = "direct" if Ak.shape[0] <= 40 else "bilinear"
+        return sla.solve_discrete_lyapunov(Ak.T, _f(Res), method=method)
 
     P = _newton(residual, step, P0)
     return P, gain(P), R + B.T @ P @ B
@@ -146,7 +149,9 @@ def _minimize(H, g, steps=40):
         v = v + (Hp @ _f(res)).astype(LD)
     res = float(np.linalg.norm(_f(-g - H @ v)))
     if res > 1e-12 * gnorm:
-        raise ReferenceError(f"the reference minimization did not converge (‖Hv + g‖ = {res:.1e}·‖g‖)")
+        raise ReferenceError(
+            f"the reference minimization did not converge (‖Hv + g‖ = {res:.1e}·‖g‖)"
+        )
     return v
 
 
@@ -278,7 +283,9 @@ def varrho_at(plant, pattern, X, U, Vtilde, D=None, *, _cache=None):
         D = _ld(np.zeros((B2.shape[1], C2.shape[0])) if D is None else D)
         BD = T @ B1 - X @ V @ D2 + B2 @ D @ D2
         KD = K @ T + U @ Y - D @ C2
-        return float(np.sum(BD * (P @ BD)) + np.sum(KD * (Rt @ KD @ Qm)) + np.sum(D * (Ru @ D @ Ry)))
+        return float(
+            np.sum(BD * (P @ BD)) + np.sum(KD * (Rt @ KD @ Qm)) + np.sum(D * (Ru @ D @ Ry))
+        )
     Bo = T @ B1 - X @ V @ D2
     Ko = K @ T + U @ Y
     return float(np.sum(Bo * (P @ Bo)) + np.sum(Ko * (Ru @ Ko @ Qm)))

@@ -1,7 +1,7 @@
 """Theorem 2 as it stood before regular plants (commit 44a9eda), frozen for the tests.
 
 A normalized plant (Assumption 3) must give bit for bit what this gives: the regular-plant
-route leaves such plants untouched (patterngen.normalize). Only the design's arithmetic is
+route leaves such plants untouched (patterngen.problem.normalize). Only the design's arithmetic is
 kept; the checks and the result type are the library's.
 """
 
@@ -16,11 +16,11 @@ from scipy.linalg import lapack
 from patterngen._arrays import frozen
 from patterngen.analysis.transient import transient_cost
 from patterngen.design.common import check_types, resolve_xu
-from patterngen.design.controller import controller_48
 from patterngen.design.result import DesignResult
+from patterngen.design.theorem2.controller import controller_48
 from patterngen.errors import ConditioningWarning, VerificationError
 from patterngen.linalg.riccati import care
-from patterngen.regulator import dual_regulator_basis, dual_regulator_residual
+from patterngen.problem.regulator import dual_regulator_basis, dual_regulator_residual
 
 __all__ = ["design_riccati", "varrho"]
 

@@ -14,7 +14,7 @@ import numpy as np
 import scipy.linalg as sla
 
 import patterngen as pg
-from patterngen.design.controller import controller_48
+from patterngen.design.theorem2.controller import controller_48
 
 
 def scipy_gains(plant):

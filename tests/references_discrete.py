@@ -20,7 +20,7 @@ import scipy.linalg as sla
 import scipy.optimize as so
 
 import patterngen as pg
-from patterngen.linalg.dare import dare
+from patterngen.linalg.riccati import dare
 
 
 def h2_discrete(A, B, C, D, *, max_steps=400_000) -> float:

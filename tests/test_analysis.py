@@ -164,7 +164,7 @@ def test_eigenvectors_of_a_large_norm_closed_loop_are_found():
 def test_a_nearly_singular_transient_lyapunov_equation_is_said_in_our_words():
     import warnings
 
-    from patterngen.analysis.discrete import ContinuousSplit
+    from patterngen.timebase import CONTINUOUS as ContinuousSplit
     from patterngen.errors import ConditioningWarning
 
     As = np.array([[-1e-18, 1.0], [-1.0, -1e-18]])  # stable, λ + λ̄ below rounding

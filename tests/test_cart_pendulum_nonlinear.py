@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from patterngen.errors import DimensionError
-from patterngen.nonlinear_plant import NonlinearPlant
+from patterngen.problem.nonlinear import NonlinearPlant
 from patterngen.systems import cart_pendulum as cp
 from patterngen.systems import cart_pendulum_nonlinear as cpn
 

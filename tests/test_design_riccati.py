@@ -17,7 +17,7 @@ from conftest import (
     riccati_conditioned,
     well_conditioned,
 )
-from patterngen.design.controller import controller_48
+from patterngen.design.theorem2.controller import controller_48
 
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 problems = st.tuples(

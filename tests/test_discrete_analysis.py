@@ -18,7 +18,7 @@ import patterngen as pg
 from discrete_problems import random_discrete_plant
 from patterngen.errors import RiccatiError, RiccatiFallbackWarning
 from patterngen.linalg import dare as dare_mod
-from patterngen.linalg.dare import dare, dare_residual
+from patterngen.linalg.riccati import dare, dare_residual
 from patterngen.linalg.structure import UnstableSubspaces
 from patterngen.simulate import simulate_linear
 from references_discrete import h2_discrete, impulse_cost, loop
@@ -158,7 +158,7 @@ def test_transient_cost_of_an_arbitrary_admissible_controller_is_the_impulse_sum
     sol = pg.solve_regulator(plant, pattern)
     X, U = sol.point(rng.standard_normal(sol.dimension))
     res = pg.design(plant, pattern, X=X, U=U)
-    from patterngen.design.controller import controller_48
+    from patterngen.design.theorem2.controller import controller_48
 
     Vt = rng.standard_normal(res.Vtilde.shape)
     D = rng.standard_normal(res.controller.D.shape)

@@ -20,8 +20,8 @@ from hypothesis import strategies as st
 
 import patterngen as pg
 from discrete_problems import DISCRETE_KINDS, dare_conditioned, discrete_problem
-from patterngen.design.controller import controller_48
-from patterngen.design.discrete_h2 import varrho_d
+from patterngen.design.theorem2.controller import controller_48
+from patterngen.design.theorem2.discrete_riccati import varrho_d
 from patterngen.simulate import simulate_linear
 from references_discrete import (
     best_theta,
@@ -356,7 +356,7 @@ def test_routes_and_errors_in_discrete_time():
         assert "\n" not in str(e.value)
     with pytest.raises(pg.TimebaseError, match="not available in discrete time"):
         pg.baseline(plant, pattern, X=X, U=U)
-    from patterngen.design.riccati import design_riccati
+    from patterngen.design.theorem2.pipeline import design_riccati
 
     with pytest.raises(pg.TimebaseError):
         design_riccati(plant, pattern, X, U)

@@ -18,7 +18,7 @@ import pytest
 import patterngen as pg
 from patterngen import errors, spec
 from patterngen.cli import build_parser
-from patterngen.spec_patterns import BUILDER_FIELDS
+from patterngen.io.patterns import BUILDER_FIELDS
 
 matplotlib.use("Agg")
 

@@ -150,7 +150,7 @@ def test_written_files_get_the_usual_mode_not_mkstemps_0600(tmp_path):
     import os
     import stat
 
-    from patterngen.cli_output import write_atomic
+    from patterngen.cli.output import write_atomic
 
     mask = os.umask(0o022)
     try:

@@ -66,7 +66,7 @@ def test_demo_formation_files_and_spec_recompute_the_cost(tmp_path, capsys):
     assert code == 0, stderr
     assert "cost: optimal" in stdout and "summary.json" in stdout
     assert (out / "notes.txt").read_text() == "mine"
-    from patterngen.cli_demo import FORMATION_FILES
+    from patterngen.cli.demo import FORMATION_FILES
 
     for name in FORMATION_FILES:
         assert (out / name).exists(), name

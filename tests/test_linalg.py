@@ -16,7 +16,7 @@ from patterngen.linalg import (
     PatternSylvester,
     UnstableSubspaces,
     care,
-    care_backends,
+    backends,
     care_residual,
     uncontrollable_modes,
     unobservable_modes,
@@ -122,7 +122,7 @@ def test_care_is_the_stabilizing_solution(seed, n, m):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_care_refuses_an_unstabilizable_pair(backend):
     """Every back end refuses; a fast one that fails first says so before scipy refuses."""
-    if backend not in care_backends.available():
+    if backend not in backends.available():
         pytest.skip(f"{backend} back end not installed")
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")

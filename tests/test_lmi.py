@@ -31,8 +31,10 @@ from hypothesis import strategies as st
 import patterngen as pg
 from conftest import random_lam, random_plant, well_conditioned
 from patterngen.design import lmi as lmi_module
-from patterngen.design import lmi_boundary, lmi_candidates, lmi_sdp
-from patterngen.design.lmi_controller import controller_10
+from patterngen.design.lmi import boundary as lmi_boundary
+from patterngen.design.lmi import candidates as lmi_candidates
+from patterngen.design.lmi import sdp as lmi_sdp
+from patterngen.design.lmi.controller import controller_10
 from patterngen.systems import cart_pendulum as cp
 from test_lmi_references import (
     COND_MAX,
@@ -221,7 +223,7 @@ def test_printed_J_of_46_fails_when_D1tD1_is_not_identity():
     """lmi_controller's docstring: (46)'s J needs D1ᵀD1 K where the paper prints K."""
     import cvxpy
 
-    from patterngen.design.lmi_controller import Reconstruction, theta_40
+    from patterngen.design.lmi.controller import Reconstruction, theta_40
 
     plant, pattern, X, U = problem(1, 3, 1, 1, "oscillation", cross=True)
     cands = lmi_module._two_passes(lmi_candidates.Run(cvxpy, plant, pattern, X, U, {}))

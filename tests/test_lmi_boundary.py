@@ -17,10 +17,11 @@ from hypothesis import strategies as st
 
 import patterngen as pg
 from patterngen.design import lmi as lmi_module
-from patterngen.design import lmi_candidates, lmi_sdp
-from patterngen.design.lmi_boundary import BACKOFFS, polar_direction
-from patterngen.design.lmi_scaling import h2_preconditioner
-from patterngen.design.lmi_sdp import direct_term_basis, lift, solve_theorem1
+from patterngen.design.lmi import candidates as lmi_candidates
+from patterngen.design.lmi import sdp as lmi_sdp
+from patterngen.design.lmi.boundary import BACKOFFS, polar_direction
+from patterngen.design.lmi.scaling import h2_preconditioner
+from patterngen.design.lmi.sdp import direct_term_basis, lift, solve_theorem1
 from test_lmi import general_problem, lmi_settings, theorem2_cross
 
 cvxpy = pytest.importorskip("cvxpy")

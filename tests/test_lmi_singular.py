@@ -32,8 +32,8 @@ from hypothesis import strategies as st
 
 import patterngen as pg
 from conftest import random_lam
-from patterngen.design.lmi_controller import controller_10, theta_40
-from patterngen.design.lmi_sdp import direct_term_basis
+from patterngen.design.lmi.controller import controller_10, theta_40
+from patterngen.design.lmi.sdp import direct_term_basis
 from test_lmi_references import KINDS, _observer_theta, lmi_settings, theorem2_cross
 
 pytest.importorskip("cvxpy")

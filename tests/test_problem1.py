@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 import patterngen as pg
 from conftest import PATTERN_KINDS, random_lam, random_regular_plant, riccati_conditioned
 from patterngen.design.problem1 import gamma_star
-from patterngen.design.riccati import prepare
+from patterngen.design.theorem2.pipeline import prepare
 from patterngen.systems import cart_pendulum as cp
 
 SETTINGS = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 import patterngen as pg
 from conftest import PATTERN_KINDS, random_lam, random_plant
-from patterngen.regulator import dual_regulator_residual
+from patterngen.problem.regulator import dual_regulator_residual
 
 seeds = st.integers(0, 2**31 - 1)
 

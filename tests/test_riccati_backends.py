@@ -13,7 +13,7 @@ import patterngen as pg
 from carex import cases
 from patterngen.errors import RiccatiFallbackWarning
 from patterngen.linalg import care, care_residual
-from patterngen.linalg import care_backends as cb
+from patterngen.linalg import backends as cb
 from patterngen.linalg.riccati import choose_backend
 
 BACKENDS = [

@@ -13,7 +13,7 @@ import patterngen as pg
 from conftest import random_problem
 from patterngen.errors import AdmissibilityError, DimensionError, NonFiniteError, SimulationError
 from patterngen.examples import double_integrator
-from patterngen.nonlinear_plant import NonlinearPlant
+from patterngen.problem.nonlinear import NonlinearPlant
 from patterngen.simulate import simulate_linear, simulate_nonlinear
 from patterngen.systems import cart_pendulum as cp
 

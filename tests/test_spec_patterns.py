@@ -9,8 +9,8 @@ import pytest
 
 import patterngen as pg
 from patterngen.cli import main
-from patterngen.spec import spec_from_mapping
-from patterngen.spec_patterns import pattern_from_spec
+from patterngen.io.patterns import pattern_from_spec
+from patterngen.io.spec import spec_from_mapping
 
 PLANT = {  # the sliding block of Section II-B, p = position
     "A": [[0.0, 1.0], [0.0, 0.0]],

@@ -13,8 +13,8 @@ import pytest
 import patterngen as pg
 from patterngen.cli import main
 from patterngen.errors import ParameterError, SchedulerError, SerialFallbackWarning
+from patterngen.io.spec import spec_from_mapping
 from patterngen.parallel import grid, sweep
-from patterngen.spec import spec_from_mapping
 
 BASE = {  # a double integrator in LQG form, p = position, a named oscillation
     "A": [[0.0, 1.0], [0.0, 0.0]],

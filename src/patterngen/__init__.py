@@ -13,7 +13,6 @@ from .analysis import (
     transient_cost,
 )
 from .design import DesignResult, baseline, design, varrho
-from .discretize import c2d
 from .errors import (
     AssumptionError,
     DetectabilityError,
@@ -30,9 +29,10 @@ from .errors import (
     VerificationError,
 )
 from .parallel import RobustnessResult, SweepResult, robustness, sweep
-from .pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
-from .plant import AssumptionReport, GeneralizedPlant
-from .regulator import (
+from .problem.discretize import c2d
+from .problem.pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
+from .problem.plant import AssumptionReport, GeneralizedPlant
+from .problem.regulator import (
     DualRegulatorSolutionSet,
     RegulatorSolutionSet,
     dual_regulator_residual,
@@ -42,6 +42,35 @@ from .regulator import (
 )
 
 __version__ = "0.1.0"
+
+# Module paths that the 0.1 documentation named, before the modules moved into their
+# rooms (problem/, io/): the same module objects under their old names, so that
+# ``from patterngen.spec import spec_from_mapping`` keeps working.
+_MOVED = {
+    "plant": "problem.plant",
+    "pattern": "problem.pattern",
+    "regulator": "problem.regulator",
+    "normalize": "problem.normalize",
+    "weights": "problem.weights",
+    "discretize": "problem.discretize",
+    "nonlinear_plant": "problem.nonlinear",
+    "spec": "io.spec",
+    "spec_patterns": "io.patterns",
+    "exchange": "io.exchange",
+}
+
+
+def _alias_moved_modules() -> None:
+    import importlib
+    import sys
+
+    for old, new in _MOVED.items():
+        module = importlib.import_module(f"{__name__}.{new}")
+        sys.modules.setdefault(f"{__name__}.{old}", module)
+        globals().setdefault(old, module)
+
+
+_alias_moved_modules()
 
 __all__ = [
     "AdmissibilityReport",

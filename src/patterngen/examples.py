@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .pattern import TargetPattern, constant
-from .plant import GeneralizedPlant
+from .problem.pattern import TargetPattern, constant
+from .problem.plant import GeneralizedPlant
 
 __all__ = ["double_integrator"]
 

@@ -11,9 +11,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._arrays import as_matrix
-from .._timebase import describe, same_timebase, validate_dt
 from ..errors import DimensionError, TimebaseError
-from ..plant import GeneralizedPlant
+from ..linalg.rounding import rss, sum_noise
+from ..problem.plant import GeneralizedPlant
+from ..timebase import describe, same_timebase, validate_dt
 
 __all__ = ["ClosedLoop", "closed_loop", "controller_arrays"]
 
@@ -89,6 +90,8 @@ class ClosedLoop:
 
     The state is ``x_cl = col(x, x_K)`` (plant first, Definition 1). ``H`` is None when
     the plant has no ``Cp``; ``u = Cu x_cl + Du w`` and ``y = Cy x_cl + Dy w``.
+    ``A_noise`` is the rounding noise of the computed entries of A
+    (:mod:`patterngen.linalg.rounding`), for the accuracy of the evaluator.
     """
 
     A: np.ndarray
@@ -101,6 +104,7 @@ class ClosedLoop:
     Cy: np.ndarray
     Dy: np.ndarray
     n: int
+    A_noise: np.ndarray | None = None
 
 
 def closed_loop(plant: GeneralizedPlant, controller) -> ClosedLoop:
@@ -119,4 +123,11 @@ def closed_loop(plant: GeneralizedPlant, controller) -> ClosedLoop:
     H = None
     if plant.Cp is not None:
         H = np.hstack([plant.Cp, np.zeros((plant.n_p, nk))]) + plant.Dp @ Cu
-    return ClosedLoop(Acl, Bcl, Ccl, Dcl, H, Cu, Du, Cy, Dy, plant.n)
+    B2Dk = B2 @ Dk
+    noise = np.block(
+        [
+            [sum_noise(A, rss(B2Dk, C2), rss(B2, Dk) @ np.abs(C2)), sum_noise(rss(B2, Ck))],
+            [sum_noise(rss(Bk, C2)), np.zeros((nk, nk))],
+        ]
+    )
+    return ClosedLoop(Acl, Bcl, Ccl, Dcl, H, Cu, Du, Cy, Dy, plant.n, noise)

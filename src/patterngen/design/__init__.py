@@ -1,25 +1,26 @@
 """Design routes (Theorem 2, Theorem 1, Corollary 1) and the baselines of Sections IV-B, V-C.
 
-Routes register in ``_ROUTES``; :func:`baseline` builds the non-optimal comparisons. A
-discrete plant (``plant.dt > 0``) takes the discrete Theorem 2
-(:mod:`patterngen.design.discrete`) under ``"auto"`` and ``"riccati"``; the other routes
-are continuous-time only.
+One folder or module per route: :mod:`.theorem2` (Theorem 2 for both time bases: a
+discrete plant, ``plant.dt > 0``, takes its sampled-data counterpart under ``"auto"`` and
+``"riccati"``), :mod:`.lmi` (Theorem 1), :mod:`.state_feedback` (Corollary 1),
+:mod:`.problem1` (``xu="optimal"``) and :mod:`.baselines`; the shared result type and the
+accuracy policy beside them. Routes register in ``_ROUTES``; the routes other than
+Theorem 2 are continuous-time only.
 """
 
 from __future__ import annotations
 
-from .._timebase import require_continuous
 from ..errors import RankDeficiencyError
-from ..normalize import is_regular, require_regular
+from ..problem.normalize import is_regular, require_regular
+from ..timebase import require_continuous
 from .baselines import baseline
 from .common import check_types
-from .discrete import design_discrete
 from .lmi import AUTO_MAX_N, design_lmi
 from .memory import check_memory
 from .problem1 import design_problem1
 from .result import DesignResult
-from .riccati import design_riccati, varrho
 from .state_feedback import design_state_feedback
+from .theorem2.pipeline import design_theorem2, varrho
 
 __all__ = [
     "METHODS",
@@ -27,13 +28,12 @@ __all__ = [
     "baseline",
     "choose_method",
     "design",
-    "design_discrete",
     "varrho",
 ]
 
 #: method name → route ``f(plant, pattern, X, U, *, verify, **options) -> DesignResult``.
 _ROUTES = {
-    "riccati": design_riccati,
+    "riccati": design_theorem2,
     "lmi": design_lmi,
     "state-feedback": design_state_feedback,
 }
@@ -108,12 +108,12 @@ def design(
         ``"auto"`` (default): :func:`choose_method` — Theorem 2 for every regular plant,
         Theorem 1 for a small singular one; ``result.method`` says which ran. For a
         discrete plant (``plant.dt > 0``), ``"auto"`` and ``"riccati"`` run the discrete
-        Theorem 2 (:func:`~patterngen.design.discrete.design_discrete`: two DAREs and a
-        controller (48d) with a direct term, returned as a discrete ``StateSpace``);
+        Theorem 2 (:mod:`patterngen.design.theorem2`: two DAREs and a controller (48d)
+        with a direct term, returned as a discrete ``StateSpace``);
         ``"lmi"`` and ``"state-feedback"`` raise TimebaseError (continuous time only).
         ``"riccati"``: Theorem 2 for a regular plant (D1 of full column rank, D2 of full
         row rank; Assumption 3(iii)–(iv) is not needed, see
-        :mod:`patterngen.design.riccati`), strict: a singular plant raises
+        :mod:`patterngen.design.theorem2.pipeline`), strict: a singular plant raises
         RankDeficiencyError. ``"lmi"``: Theorem 1 for any plant, singular ones included
         (needs the ``lmi`` extra, cvxpy and clarabel; its time grows like n⁶); at the
         boundary of (45) it backs off to a verified strictly feasible point instead of
@@ -181,7 +181,7 @@ def design(
         stray = sorted(set(options) - {"riccati_backend"})
         if stray:
             raise ValueError(f"option(s) {stray} do not apply to the discrete Theorem 2 route")
-        return design_discrete(plant, pattern, X, U, verify=verify, **options)
+        return design_theorem2(plant, pattern, X, U, verify=verify, **options)
     if xu == "optimal" and X is None and U is None:
         chosen = choose_method(plant) if method == "auto" else method
         if chosen != "riccati":

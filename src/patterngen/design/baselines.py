@@ -3,7 +3,7 @@
 Ludeke & Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Sections IV-B and V-C.
 
 Both are the controller (48) (Kalman filter, LQR and pattern generator,
-:func:`~patterngen.design.controller.controller_48`) with a non-optimal solution (Y, V) of
+:func:`~patterngen.design.theorem2.controller.controller_48`) with a non-optimal solution (Y, V) of
 the dual regulator equation (25), so they are admissible and their cost is ϱ(Y, V)
 (Appendix D), which we check against the independent :func:`~patterngen.transient_cost`:
 
@@ -19,8 +19,8 @@ the dual regulator equation (25), so they are admissible and their cost is ϱ(Y,
   form of :func:`~patterngen.design.state_feedback.optimal_Y`. The paper's point: this is
   not optimal in general, so the separation principle fails.
 
-Both take every regular plant, like Theorem 2 (:mod:`patterngen.design.riccati`): the
-gains are the cross-term gains of :mod:`patterngen.design.h2`, in the user's signals.
+Both take every regular plant, like Theorem 2 (:mod:`patterngen.design.theorem2.pipeline`): the
+gains are the cross-term gains of :mod:`patterngen.design.theorem2.riccati`, in the user's signals.
 """
 
 from __future__ import annotations
@@ -28,27 +28,28 @@ from __future__ import annotations
 import numpy as np
 
 from .._arrays import frozen
-from .._timebase import require_continuous
 from ..analysis.transient import transient_cost
 from ..errors import VerificationError
 from ..linalg.sylvester import PatternSylvester
-from ..normalize import regular_form
-from ..regulator import dual_regulator_residual
-from .accuracy import cost_floor, refuse_unknown, relative, warn_inaccurate
+from ..problem.normalize import regular_form
+from ..problem.regulator import dual_regulator_residual
+from ..timebase import require_continuous
+from .accuracy import cost_floor, relative, warn_inaccurate
 from .common import check_types, resolve_xu
-from .controller import controller_48
 from .result import DesignResult
-from .riccati import riccati_pair_or_named_cause, varrho
 from .state_feedback import optimal_Y
+from .theorem2.controller import controller_48
+from .theorem2.pipeline import riccati_pair_or_named_cause, varrho
 
 __all__ = ["KINDS", "baseline"]
 
 #: The baselines: name → section of the paper.
 KINDS = {"regulator": "Section V-C", "separation": "Section IV-B"}
-#: Agreement required between ϱ(Y, V) (Appendix D) and the independent transient_cost.
-#: Looser than Theorem 2's 1e-7: the separation baseline's Y can be large (|Y| ~ 3e5 with
-#: cond(XᵀPX) ~ 1e6 on random plants), and its closed loop is then worse conditioned.
-COST_RTOL = 1e-6
+#: ϱ(Y, V) (Appendix D) and the independent transient_cost must agree within this multiple
+#: of their spreads (the evaluator's estimated error and ϱ's primal–dual disagreement): at
+#: a (Y, V) that is not optimal ϱ is not stationary, so its first-order error has no model
+#: of its own here; the two are a consistency check, the cost is the evaluator's.
+SPREADS = 4.0
 
 
 def baseline(
@@ -122,19 +123,18 @@ def baseline(
     if tc.cost is None or not np.isfinite(tc.cost):
         raise VerificationError(f"the {kind} baseline failed transient_cost: {tc.reason}")
     h2 = pair.cost_h2  # ϱ(0, 0)
-    scale = max(h2, abs(primal), np.finfo(float).tiny)
-    gap = max(abs(tc.cost - primal), abs(primal - dual)) / scale
-    if gap > COST_RTOL:
+    floor = cost_floor(h2)
+    # the cost is transient_cost's evaluation of the returned controller, with its own
+    # estimated accuracy; ϱ(Y, V) is a second, independent evaluation of the same loop
+    e_rho = abs(primal - dual) + tc.error  # ϱ's primal–dual spread: its rounding
+    gap = relative(tc.cost - primal, tc.cost, floor)
+    if not abs(tc.cost - primal) <= tc.error + SPREADS * e_rho + 4 * np.finfo(float).eps * abs(primal):
         raise VerificationError(
             f"the {kind} baseline's cost ϱ(Y, V) = {primal:.10g} (dual {dual:.10g}) "
-            f"disagrees with transient_cost {tc.cost:.10g} (relative {gap:.1e})"
+            f"disagrees with transient_cost {tc.cost:.10g} (relative {gap:.1e}, beyond "
+            f"their error estimates {relative(tc.error, tc.cost, floor):.1e})"
         )
-    # the cost is transient_cost's: as accurate as its own separation bound, or as the
-    # independent ϱ(Y, V) agrees with it (to the primal–dual disagreement of ϱ)
-    floor = cost_floor(h2)
-    pd = relative(primal - dual, primal, floor)
-    accuracy = min(tc.admissibility.rounding_bound, relative(tc.cost - primal, tc.cost, floor) + pd)
-    refuse_unknown(accuracy, float(tc.cost), floor, f"the {kind} baseline")
+    accuracy = relative(tc.error, tc.cost, floor)
     warn_inaccurate(accuracy, float(tc.cost), floor, f"the {kind} baseline", stacklevel=3)
     residuals = {
         "riccati_P": pair.lqr.residual,

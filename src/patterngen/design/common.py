@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from .._arrays import as_matrix
-from .._timebase import require_same_timebase
 from ..errors import DimensionError, RegulatorEquationError
-from ..pattern import TargetPattern
-from ..plant import GeneralizedPlant
-from ..regulator import FEASIBILITY_RTOL, regulator_residual, solve_regulator
+from ..problem.pattern import TargetPattern
+from ..problem.plant import GeneralizedPlant
+from ..problem.regulator import FEASIBILITY_RTOL, regulator_residual, solve_regulator
+from ..timebase import require_same_timebase
 
 __all__ = ["check_types", "resolve_xu"]
 

@@ -9,8 +9,8 @@ Here (X, U) ranges over the whole solution set of (9) with ``Π = Cp X + Dp U``,
 and we minimize γ*(θ) := min over (Y, V) of ϱ — the Theorem 2 optimum at (X, U)(θ).
 
 **Fast and exact.** 𝒫, 𝒬 and the map Ṽ ↦ Y of (25) do not depend on (X, U)
-(:class:`~patterngen.design.riccati.Theorem2Setup` computes them once), so each γ*(θ) is
-one small least-squares solve (:class:`~patterngen.design.vtilde.VtildeProblem`). Its
+(:class:`~patterngen.design.theorem2.pipeline.Theorem2Setup` computes them once), so each γ*(θ) is
+one small least-squares solve (:class:`~patterngen.design.theorem2.leastsq.VtildeProblem`). Its
 gradient follows from the envelope theorem: at the optimal Ṽ (normalized signals, with
 Δ = Y B_F − Ṽ D2, B_o = B1 − XΔ, K_o = 𝒦 + (U − 𝒦X)Y, ϱ = ⟨B_o, 𝒫B_o⟩ + ⟨K_o, K_o𝒬⟩),
 
@@ -36,7 +36,7 @@ or unrealizable: where Assumption 2(i) fails, where X loses rank on a Jordan blo
 (on the cart–pendulum, c₁ → 0 under Λ₂: the generator gain ‖Ṽ‖ grows like 1/c₁ and at
 c₁ = 0 the value jumps), or where the optimum needs a generator gain that floating point
 cannot realize. So every end point is checked, not only the best: each is designed in full
-(:func:`~patterngen.design.riccati.design_at` with ``verify="full"``, the independent
+(:func:`~patterngen.design.theorem2.pipeline.design_at` with ``verify="full"``, the independent
 ``transient_cost``), in order of cost, and the first that passes is returned; refused end
 points are reported with their reason. If the best end point lies on the box ‖θ‖∞ = R, the
 infimum seems to be approached only as ‖X‖ → ∞: we say so, warn, and return that bounded
@@ -53,9 +53,9 @@ import scipy.optimize as so
 from threadpoolctl import threadpool_limits
 
 from ..errors import ConditioningWarning, DimensionError, PatterngenError, VerificationError
-from ..regulator import regulator_residual
+from ..problem.regulator import regulator_residual
 from .result import DesignResult
-from .riccati import Theorem2Setup, design_at, prepare
+from .theorem2.pipeline import Theorem2Setup, design_at, prepare
 
 __all__ = ["Problem1Report", "Problem1Start", "design_problem1", "gamma_star"]
 

@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..pattern import TargetPattern, exp_trajectory, power_trajectory, sample_indices
-from ..plant import GeneralizedPlant
+from ..problem.pattern import TargetPattern, exp_trajectory, power_trajectory, sample_indices
+from ..problem.plant import GeneralizedPlant
 
 __all__ = ["DesignResult"]
 

@@ -51,16 +51,17 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._arrays import frozen
-from .._timebase import require_continuous
 from ..analysis.transient import transient_cost
-from ..errors import DetectabilityError, VerificationError
+from ..errors import DetectabilityError
 from ..linalg.riccati import care
-from ..normalize import require_regular
-from ..plant import GeneralizedPlant
-from ..regulator import dual_regulator_residual
-from .accuracy import cost_floor, independent_bound, refuse_unknown, relative, warn_inaccurate
+from ..problem.normalize import require_regular
+from ..problem.plant import GeneralizedPlant
+from ..problem.regulator import dual_regulator_residual
+from ..timebase import require_continuous
+from .accuracy import cost_floor, independent_check, warn_inaccurate
 from .common import check_types, resolve_xu
 from .result import DesignResult
+from .theorem2.accuracy import COVER, RiccatiEffect
 
 __all__ = [
     "controller_49",
@@ -69,9 +70,6 @@ __all__ = [
     "full_information_plant",
     "state_feedback_plant",
 ]
-
-#: Relative agreement required between tr(B1ᵀ𝒫ₓB1) and the independent transient_cost.
-COST_RTOL = 1e-8
 
 
 def state_feedback_plant(plant: GeneralizedPlant) -> GeneralizedPlant:
@@ -164,21 +162,18 @@ def design_state_feedback(
     cost = float(np.sum(B1 * (Px @ B1)))  # γ* = tr(B1ᵀ𝒫ₓB1) ≥ 0 (𝒫ₓ ⪰ 0 by construction)
     cost_49 = float(np.sum(B1 * (P @ B1)))  # (49): tr(B1ᵀ𝒫B1)
     controller = _eta_controller(plant, pattern, X, U, Y, V, K)
+    # the formula's own error: 𝒫's through δ𝒫ₓ = Π δ𝒫 Πᵀ, Π = I − YᵀXᵀ (theorem2/accuracy.py)
+    Pi = np.eye(plant.n) - Y.T @ X.T
+    Rm = np.eye(plant.n_u) if R is None else R
+    Sm = np.zeros((plant.n, plant.n_u)) if S is None else S
+    first, noise = RiccatiEffect(A, B2, C1.T @ C1, Rm, Sm, P, A + B2 @ K, discrete=False).effect(
+        Pi.T @ B1 @ B1.T @ Pi
+    )
+    error = abs(first) + COVER * noise
+    # and the independent evaluation of the returned controller (always)
     tc = transient_cost(sf, pattern, controller, X=X)
-    if tc.cost is None or not np.isfinite(tc.cost):
-        raise VerificationError(f"Corollary 1 controller failed the independent check: {tc.reason}")
     floor = cost_floor(cost_49)
-    gap = relative(tc.cost - cost, cost, floor)  # against γ* itself
-    rb = tc.admissibility.rounding_bound  # what the evaluator can resolve
-    if gap > max(COST_RTOL, rb) and abs(tc.cost - cost) > COST_RTOL * cost_49:
-        raise VerificationError(
-            f"Corollary 1 cost tr(B1ᵀ𝒫ₓB1) = {cost:.10g} disagrees with the independent "
-            f"transient_cost {tc.cost:.10g} (relative {gap:.1e}, beyond the evaluator's "
-            f"bound {rb:.1e}); the design was not returned"
-        )
-    # the formula tr(B1ᵀ𝒫ₓB1) against the independent evaluation (module docstring)
-    accuracy = independent_bound(cost, tc, floor)
-    refuse_unknown(accuracy, cost, floor, "Corollary 1")
+    accuracy, gap = independent_check("Corollary 1", cost, error, tc, floor)
     warn_inaccurate(accuracy, cost, floor, "Corollary 1", stacklevel=3)
     residuals = {
         "riccati_P": lqr.residual,

@@ -18,9 +18,9 @@ def serve() -> None:  # pragma: no cover - runs in the helper process
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller owns this process's life
     from threadpoolctl import threadpool_limits
 
-    from . import care_backends, riccati  # noqa: F401  (imported before the first task)
+    from . import backends, riccati  # noqa: F401  (imported before the first task)
 
-    care_backends.slicot_binding()
+    backends.slicot_binding()
     threadpool_limits(1)
     inp = sys.stdin.buffer
 

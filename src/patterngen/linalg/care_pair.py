@@ -1,4 +1,6 @@
-"""Two independent CAREs at once: the LQR and Kalman equations (47) of one design.
+"""Two independent Riccati equations at once: the LQR and Kalman equations (47) of one design.
+
+Both are CAREs, or both DAREs for a sampled-data design (``RiccatiProblem.discrete``).
 
 :func:`care_pair` is the one place where a design solves its pair of Riccati equations,
 so that how the pair is scheduled (one after the other, or concurrently) is decided here
@@ -34,14 +36,15 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from . import care_backends, worker
-from .riccati import CareSolution, care
+from . import backends, worker
+from .riccati import RiccatiSolution, care, dare
 
 __all__ = [
     "COLD_START_MIN_N",
     "CONCURRENT_MIN_N",
     "CareProblem",
     "Later",
+    "RiccatiProblem",
     "care_pair",
     "prestart",
 ]
@@ -61,8 +64,9 @@ COLD_START_MIN_N = 400
 
 
 @dataclass(frozen=True, eq=False)
-class CareProblem:
-    """The data of one (CARE) ``AᵀP + PA − (PB + S)R⁻¹(BᵀP + Sᵀ) + Q = 0``; see :func:`care`."""
+class RiccatiProblem:
+    """The data of one (CARE) ``AᵀP + PA − (PB + S)R⁻¹(BᵀP + Sᵀ) + Q = 0``, or with
+    ``discrete`` of one (DARE); see :func:`~patterngen.linalg.care`, :func:`~patterngen.linalg.dare`."""
 
     A: np.ndarray
     B: np.ndarray
@@ -70,10 +74,16 @@ class CareProblem:
     R: np.ndarray | None = None
     S: np.ndarray | None = None
     name: str = "CARE"
+    discrete: bool = False
 
-    def solve(self, backend: str = "auto") -> CareSolution:
-        """Solve and verify this equation with :func:`care`."""
-        return care(self.A, self.B, self.Q, self.R, self.S, backend=backend, name=self.name)
+    def solve(self, backend: str = "auto") -> RiccatiSolution:
+        """Solve and verify this equation with :func:`care` or :func:`dare`."""
+        solver = dare if self.discrete else care
+        return solver(self.A, self.B, self.Q, self.R, self.S, backend=backend, name=self.name)
+
+
+#: The 0.1 name.
+CareProblem = RiccatiProblem
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,7 +104,7 @@ class Later:
         return self.value
 
 
-def _later(then, sol: CareSolution) -> Later | None:
+def _later(then, sol: RiccatiSolution) -> Later | None:
     if then is None:
         return None
     try:
@@ -103,24 +113,24 @@ def _later(then, sol: CareSolution) -> Later | None:
         return Later(error=e)
 
 
-def _solve_then(problem: CareProblem, backend: str, then) -> tuple[CareSolution, Later | None]:
+def _solve_then(problem: RiccatiProblem, backend: str, then) -> tuple[RiccatiSolution, Later | None]:
     sol = problem.solve(backend)
     return sol, _later(then, sol)
 
 
 def care_pair(
-    first: CareProblem,
-    second: CareProblem,
+    first: RiccatiProblem,
+    second: RiccatiProblem,
     *,
     backend: str = "auto",
     concurrent: bool | None = None,
     then: tuple[Callable | None, Callable | None] | None = None,
-) -> tuple[CareSolution, CareSolution] | tuple[CareSolution, CareSolution, Later, Later]:
+) -> tuple[RiccatiSolution, RiccatiSolution] | tuple[RiccatiSolution, RiccatiSolution, Later, Later]:
     """Solve two independent CAREs, concurrently when that pays; each is verified by :func:`care`.
 
     Parameters
     ----------
-    first, second : CareProblem
+    first, second : RiccatiProblem
         The two equations; ``first`` goes to the helper process on the concurrent path.
     backend : {"auto", "scipy", "slicot", "sign"}
         The back end of both solves (see :func:`care`); a fallback to scipy stays inside
@@ -142,7 +152,7 @@ def care_pair(
 
     Returns
     -------
-    (CareSolution, CareSolution) or (CareSolution, CareSolution, Later, Later)
+    (RiccatiSolution, RiccatiSolution) or (RiccatiSolution, RiccatiSolution, Later, Later)
         The solutions of ``first`` and ``second``, bit-identical on both paths (both are
         solved with one BLAS thread), and with ``then`` the two :class:`Later` (None for
         a side without one).
@@ -156,7 +166,7 @@ def care_pair(
 
     Examples
     --------
-    >>> one = CareProblem(np.eye(1), np.eye(1), np.zeros((1, 1)))
+    >>> one = RiccatiProblem(np.eye(1), np.eye(1), np.zeros((1, 1)))
     >>> [float(s.P[0, 0]) for s in care_pair(one, one)]
     [2.0, 2.0]
     >>> a, b = care_pair(one, one, concurrent=True)  # the first in the helper process
@@ -233,9 +243,11 @@ def _replay(first: worker.Outcome, second: worker.Outcome):
     return (_frozen(sol), later), second.value
 
 
-def _frozen(sol: CareSolution) -> CareSolution:
+def _frozen(sol: RiccatiSolution) -> RiccatiSolution:
     """Unpickled arrays are read-only already; make sure, as :func:`care` promises."""
-    for a in (sol.P, sol.K, sol.closed_loop_eigenvalues):
+    for a in (sol.P, sol.K, sol.closed_loop_eigenvalues, sol.R_tilde):
+        if a is None:
+            continue
         if a.flags.writeable:
             a.setflags(write=False)
     return sol
@@ -261,6 +273,6 @@ def _one_blas_thread():
     """Limit every loaded BLAS to one thread (the SLICOT binding's own OpenBLAS included)."""
     global _controller
     if _controller is None:
-        care_backends.slicot_binding()  # load it first, so that the controller covers it
+        backends.slicot_binding()  # load it first, so that the controller covers it
         _controller = ThreadpoolController()
     return _controller.limit(limits=1)

@@ -1,16 +1,39 @@
-"""Continuous-time algebraic Riccati equations, solved and then checked.
+"""Algebraic Riccati equations, continuous and discrete, solved and then checked.
 
-We solve the control-type CARE
+We solve, for their stabilizing solutions, the control-type equations
 
     Aᵀ P + P A − (P B + S) R⁻¹ (Bᵀ P + Sᵀ) + Q = 0                       (CARE)
+    Aᵀ P A − P − (Aᵀ P B + S)(R + BᵀPB)⁻¹(Bᵀ P A + Sᵀ) + Q = 0            (DARE)
 
-for its stabilizing solution. Both Riccati equations (47) of Theorem 2 have this form:
-the LQR one with ``(A, B2, C1ᵀC1)`` and the Kalman one, by duality, with
-``(Aᵀ, C2ᵀ, B1B1ᵀ)``. Whatever back end produced ``P``, :func:`care` returns it only after
-checking the relative residual, the symmetry and the stability of ``A − B R⁻¹(BᵀP + Sᵀ)``.
+Both Riccati equations (47) of Theorem 2 have this form: the LQR one with
+``(A, B2, C1ᵀC1, R_u, C1ᵀD1)`` and the Kalman one, by duality, with
+``(Aᵀ, C2ᵀ, B1B1ᵀ, R_y, B1D2ᵀ)``; the sampled-data route solves the DAREs. Whatever back
+end produced ``P`` (:mod:`.backends`), :func:`care` and :func:`dare` return it only after
+refining it (Newton–Kleinman, resp. Hewer) when its residual is above a threshold and
+checking the relative residual, the symmetry and the stability of the closed loop
+``A + BK`` (Hurwitz, resp. inside the unit circle); a fast back end that fails falls back
+to scipy with a :class:`~patterngen.errors.RiccatiFallbackWarning`, never silently. The
+two equations differ only in the pieces of :class:`_Equation`.
 
-Sign convention: the returned gain is ``K = −R⁻¹(BᵀP + Sᵀ)``, for ``u = +K x`` as in the
-paper (python-control's ``lqr`` returns ``−K``).
+Sign convention: the returned gain is ``K = −R⁻¹(BᵀP + Sᵀ)`` (CARE) or
+``K = −(R + BᵀPB)⁻¹(BᵀPA + Sᵀ)`` (DARE), for ``u = +K x`` as in the paper
+(python-control's ``lqr``/``dlqr`` return ``−K``).
+
+Both refinements solve their Lyapunov (Stein) equations by the Schur method
+(:class:`~patterngen.linalg.lyapunov.Lyapunov`). scipy's ``solve_discrete_lyapunov``
+transforms a Stein equation with n > 10 bilinearly into a continuous one, which loses the
+digits of modes near the unit circle: on a sampled plant with cond(𝒫) = 1.8e8 a Hewer step
+through it lowered the residual from 1.9e-9 to 1.2e-10 while the error of 𝒫 (against
+extended precision, tests/precise.py) grew from 2.5e-8 to 8.7e-5, and the design's cost
+went 1.4e-4 wrong; through the Schur method the same step took the error to 4.3e-11. (An
+earlier threshold of 1e-11 for the DARE was this solver's symptom.)
+
+References
+----------
+D. Kleinman, "On an iterative technique for Riccati equation computations", IEEE TAC
+13(1), 1968. doi:10.1109/TAC.1968.1098829
+G. A. Hewer, "An iterative technique for the computation of the steady state gains for
+the discrete optimal regulator", IEEE TAC 16(4), 1971. doi:10.1109/TAC.1971.1099755
 """
 
 from __future__ import annotations
@@ -19,37 +42,58 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from .._arrays import frozen
 from ..errors import RiccatiError, RiccatiFallbackWarning
-from . import care_backends
+from . import backends
+from .lyapunov import Lyapunov
 
-__all__ = ["BACKENDS", "CareSolution", "care", "care_residual", "choose_backend", "refine"]
+__all__ = [
+    "AUTO_SCIPY_BELOW",
+    "BACKENDS",
+    "DARE_BACKENDS",
+    "REFINE_ABOVE",
+    "CareSolution",
+    "DareSolution",
+    "RiccatiSolution",
+    "care",
+    "care_residual",
+    "choose_backend",
+    "dare",
+    "dare_residual",
+    "refine",
+    "refine_dare",
+]
 
 BACKENDS = ("scipy", "slicot", "sign")
+DARE_BACKENDS = ("scipy", "slicot")
 #: ``auto`` uses SLICOT whenever a binding is installed; without one, scipy below this size
-#: and the sign function above. Measured on the benchmark machine (one BLAS thread, the
-#: oscillator chain; benchmarks/RESULTS.md and the note in choose_backend).
+#: and the sign function above (CARE). Measured on the benchmark machine (one BLAS thread,
+#: the oscillator chain; benchmarks/RESULTS.md and the note in choose_backend).
 AUTO_SCIPY_BELOW = 60
+#: Residual above which a back end's answer is refined (Newton–Kleinman, resp. Hewer).
+REFINE_ABOVE = 1e-13
 
 
 @dataclass(frozen=True)
-class CareSolution:
-    """A verified stabilizing solution of (CARE).
+class RiccatiSolution:
+    """A verified stabilizing solution of (CARE) or (DARE).
 
     Attributes
     ----------
     P : (n, n) ndarray
         The stabilizing solution, symmetric.
     K : (m, n) ndarray
-        The gain ``−R⁻¹(BᵀP + Sᵀ)`` (paper's convention ``u = +K x``).
+        The gain (paper's convention ``u = +K x``; module docstring).
     residual : float
-        Relative Frobenius residual of (CARE).
+        Relative Frobenius residual (:func:`care_residual`, :func:`dare_residual`).
     closed_loop_eigenvalues : (n,) ndarray
-        The eigenvalues of ``A + B K``, all with negative real part.
+        The eigenvalues of ``A + B K``: negative real parts (CARE) or inside the unit
+        circle (DARE).
     backend : str
         The back end that produced ``P``.
+    R_tilde : (m, m) ndarray or None
+        ``R + BᵀPB`` (DARE: the weight of the completion of squares); None for a CARE.
     """
 
     P: np.ndarray
@@ -57,16 +101,15 @@ class CareSolution:
     residual: float
     closed_loop_eigenvalues: np.ndarray
     backend: str
+    R_tilde: np.ndarray | None = None
 
 
-def care_residual(
-    A: np.ndarray,
-    B: np.ndarray,
-    Q: np.ndarray,
-    P: np.ndarray,
-    R: np.ndarray | None = None,
-    S: np.ndarray | None = None,
-) -> float:
+#: The names of the 0.1 API: one type serves both equations.
+CareSolution = RiccatiSolution
+DareSolution = RiccatiSolution
+
+
+def care_residual(A, B, Q, P, R=None, S=None) -> float:
     """Relative Frobenius residual of (CARE) at ``P``.
 
     The residual is divided by ``‖AᵀP‖ + ‖PA‖ + ‖(PB+S)R⁻¹(BᵀP+Sᵀ)‖ + ‖Q‖``, the size of
@@ -79,10 +122,36 @@ def care_residual(
     0.0
     """
     PBS = P @ B if S is None else P @ B + S
-    Rinv_term = PBS @ (PBS.T if R is None else np.linalg.solve(R, PBS.T))
+    term = PBS @ (PBS.T if R is None else np.linalg.solve(R, PBS.T))
     AtP = A.T @ P
-    res = AtP + AtP.T - Rinv_term + Q
-    scale = 2 * np.linalg.norm(AtP) + np.linalg.norm(Rinv_term) + np.linalg.norm(Q)
+    res = AtP + AtP.T - term + Q
+    scale = 2 * np.linalg.norm(AtP) + np.linalg.norm(term) + np.linalg.norm(Q)
+    return float(np.linalg.norm(res) / scale) if scale > 0 else float(np.linalg.norm(res))
+
+
+def _dare_parts(A, B, P, R, S):
+    """``(AᵀPB + S, R + BᵀPB)``."""
+    G = A.T @ P @ B if S is None else A.T @ P @ B + S
+    Rt = B.T @ P @ B + (np.eye(B.shape[1]) if R is None else R)
+    return G, (Rt + Rt.T) / 2
+
+
+def dare_residual(A, B, Q, P, R=None, S=None) -> float:
+    """Relative Frobenius residual of (DARE) at ``P``.
+
+    Divided by ``‖AᵀPA‖ + ‖P‖ + ‖(AᵀPB + S)(R + BᵀPB)⁻¹(BᵀPA + Sᵀ)‖ + ‖Q‖``, the size of
+    the rounding errors made in evaluating it.
+
+    Examples
+    --------
+    >>> dare_residual(np.array([[2.0]]), np.eye(1), np.zeros((1, 1)), np.array([[3.0]]))
+    0.0
+    """
+    G, Rt = _dare_parts(A, B, P, R, S)
+    term = G @ np.linalg.solve(Rt, G.T)
+    AtPA = A.T @ P @ A
+    res = AtPA - P - term + Q
+    scale = np.linalg.norm(AtPA) + np.linalg.norm(P) + np.linalg.norm(term) + np.linalg.norm(Q)
     return float(np.linalg.norm(res) / scale) if scale > 0 else float(np.linalg.norm(res))
 
 
@@ -96,22 +165,54 @@ def choose_backend(n: int) -> str:
     weaker accuracy of an iteration on an ill-conditioned problem; it is the choice only
     when no SLICOT binding is installed and n ≥ ``AUTO_SCIPY_BELOW``.
     """
-    if "slicot" in care_backends.available():
+    if "slicot" in backends.available():
         return "slicot"
     return "scipy" if n < AUTO_SCIPY_BELOW else "sign"
 
 
-def care(
-    A: np.ndarray,
-    B: np.ndarray,
-    Q: np.ndarray,
-    R: np.ndarray | None = None,
-    S: np.ndarray | None = None,
-    *,
-    backend: str = "auto",
-    rtol: float = 1e-9,
-    name: str = "CARE",
-) -> CareSolution:
+@dataclass(frozen=True)
+class _Equation:
+    """What differs between (CARE) and (DARE) in solving and checking them."""
+
+    kind: str  # "CARE" or "DARE"
+    names: tuple[str, ...]  # its back ends
+    stable: str  # the stability region, for messages
+
+    def solve(self, backend, A, B, Q, R, S):
+        if self.kind == "CARE":
+            return backends.solve(backend, A, B, Q, R, S)
+        return backends.solve_dare(backend, A, B, Q, R, S)
+
+    def refine(self, A, B, Q, R, S, P):
+        return (refine if self.kind == "CARE" else refine_dare)(A, B, Q, R, S, P)
+
+    def residual(self, A, B, Q, P, R, S) -> float:
+        return (care_residual if self.kind == "CARE" else dare_residual)(A, B, Q, P, R, S)
+
+    def gain(self, A, B, P, R, S):
+        """``(K, R_tilde)``."""
+        if self.kind == "CARE":
+            PBS = P @ B if S is None else P @ B + S
+            return -(PBS.T if R is None else np.linalg.solve(R, PBS.T)), None
+        G, Rt = _dare_parts(A, B, P, R, S)
+        return -np.linalg.solve(Rt, G.T), Rt
+
+    def unstable(self, eigs):
+        """The least stable eigenvalue of ``eigs`` if it is not stable, else None."""
+        if not eigs.size:
+            return None
+        if self.kind == "CARE":
+            worst = eigs[np.argmax(eigs.real)]
+            return None if worst.real < 0 else worst
+        worst = eigs[np.argmax(np.abs(eigs))]
+        return None if abs(worst) < 1 else worst
+
+
+_CARE = _Equation("CARE", BACKENDS, "Hurwitz")
+_DARE = _Equation("DARE", DARE_BACKENDS, "inside the unit circle")
+
+
+def care(A, B, Q, R=None, S=None, *, backend="auto", rtol=1e-9, name="CARE") -> RiccatiSolution:
     """Solve (CARE) for its stabilizing solution and verify it.
 
     Parameters
@@ -127,7 +228,7 @@ def care(
     backend : {"auto", "scipy", "slicot", "sign"}
         ``"scipy"``: :func:`scipy.linalg.solve_continuous_are`; ``"slicot"``: SLICOT SB02MD
         (needs ``ctrlsys`` or ``slycot``); ``"sign"``: matrix-sign-function Newton. See
-        :mod:`patterngen.linalg.care_backends`. ``"auto"`` picks by size
+        :mod:`patterngen.linalg.backends`. ``"auto"`` picks by size
         (:func:`choose_backend`). Whatever the back end, the answer is refined by
         Newton–Kleinman when its residual is above 1e-13 and then checked; a fast back
         end that fails falls back to scipy with a :class:`RiccatiFallbackWarning`.
@@ -138,7 +239,7 @@ def care(
 
     Returns
     -------
-    CareSolution
+    RiccatiSolution
 
     Notes
     -----
@@ -160,86 +261,143 @@ def care(
     >>> round(float(sol.P[0, 0]), 12), round(float(sol.K[0, 0]), 12)
     (2.0, -2.0)
     """
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    Q = np.asarray(Q, dtype=float)
-    chosen = choose_backend(A.shape[0]) if backend == "auto" else backend
-    if chosen not in BACKENDS:
+    chosen = choose_backend(np.shape(A)[0]) if backend == "auto" else backend
+    return _solve(_CARE, A, B, Q, R, S, chosen, backend, rtol, name)
+
+
+def dare(A, B, Q, R=None, S=None, *, backend="auto", rtol=1e-9, name="DARE") -> RiccatiSolution:
+    """Solve (DARE) for its stabilizing solution and verify it.
+
+    Parameters
+    ----------
+    A, B, Q, R, S
+        As for :func:`care`.
+    backend : {"auto", "scipy", "slicot"}
+        ``"auto"``: SLICOT SB02OD when ``ctrlsys`` (or ``slycot``) is installed, else scipy.
+        A SLICOT answer that fails the checks falls back to scipy with a
+        :class:`RiccatiFallbackWarning`.
+    rtol : float
+        Largest accepted relative residual (:func:`dare_residual`).
+    name : str
+        Name of the equation in error messages.
+
+    Returns
+    -------
+    RiccatiSolution
+        With ``R_tilde = R + BᵀPB``.
+
+    Raises
+    ------
+    RiccatiError
+        If no back end produces a solution that passes the checks (residual above
+        ``rtol``, or ``A + BK`` not Schur stable: ``(A, B)`` not stabilizable, or
+        ``(Q, A)`` with an unobservable mode on the unit circle).
+
+    Examples
+    --------
+    >>> sol = dare(np.array([[2.0]]), np.array([[1.0]]), np.array([[0.0]]))
+    >>> round(float(sol.P[0, 0]), 12), round(float(sol.K[0, 0]), 12)  # pole 2 → 1/2
+    (3.0, -1.5)
+    """
+    chosen = backend
+    if backend == "auto":
+        chosen = "slicot" if backends.slicot_binding() is not None else "scipy"
+    return _solve(_DARE, A, B, Q, R, S, chosen, backend, rtol, name)
+
+
+def _solve(eq: _Equation, A, B, Q, R, S, chosen, asked, rtol, name) -> RiccatiSolution:
+    A, B, Q = (np.asarray(M, dtype=float) for M in (A, B, Q))
+    R = None if R is None else np.asarray(R, dtype=float)
+    S = None if S is None else np.asarray(S, dtype=float)
+    if chosen not in eq.names:
         raise ValueError(
-            f"unknown Riccati backend {backend!r}; choose one of {('auto', *BACKENDS)}"
+            f"unknown {eq.kind} backend {asked!r}; choose one of {('auto', *eq.names)}"
         )
     try:
-        P = care_backends.solve(chosen, A, B, Q, R, S)
-        return _verified(A, B, Q, R, S, refine(A, B, Q, R, S, P), chosen, rtol, name)
+        P = eq.solve(chosen, A, B, Q, R, S)
+        return _verified(eq, A, B, Q, R, S, eq.refine(A, B, Q, R, S, P), chosen, rtol, name)
     except (RiccatiError, np.linalg.LinAlgError, ValueError, ImportError) as e:
         if chosen == "scipy":
             if isinstance(e, RiccatiError):
                 raise
             raise RiccatiError(f"{name}: scipy's solver failed: {e}") from e
         warnings.warn(
-            f"{name}: the {chosen} Riccati back end failed ({e}); falling back to scipy",
+            f"{name}: the {chosen} {eq.kind} back end failed ({e}); falling back to scipy",
             RiccatiFallbackWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
-        return care(A, B, Q, R, S, backend="scipy", rtol=rtol, name=name)
+        return _solve(eq, A, B, Q, R, S, "scipy", "scipy", rtol, name)
 
 
-def refine(A, B, Q, R, S, P, *, steps: int = 2, target: float = 1e-13) -> np.ndarray:
+def refine(A, B, Q, R, S, P, *, steps: int = 2, target: float = REFINE_ABOVE) -> np.ndarray:
     """Newton–Kleinman refinement: ``(A + BK)ᵀP⁺ + P⁺(A + BK) + Q + KᵀRK + SK + KᵀSᵀ = 0``.
 
     Each step costs one Lyapunov solve and, from a stabilizing ``P``, converges
-    quadratically (Kleinman, IEEE TAC 13(1), 1968, doi:10.1109/TAC.1968.1098829). A step is
-    kept only if it lowers the residual, so refinement can never make ``P`` worse.
+    quadratically (Kleinman 1968). A step is kept only if it lowers the residual, so
+    refinement can never make ``P`` worse.
     """
+    return _refine(_CARE, A, B, Q, R, S, P, steps, target)
+
+
+def refine_dare(A, B, Q, R, S, P, *, steps: int = 2, target: float = REFINE_ABOVE):
+    """Hewer's Newton step: ``P⁺ = A_Kᵀ P⁺ A_K + Q + KᵀRK + SK + KᵀSᵀ``, ``A_K = A + BK``.
+
+    One Stein (discrete Lyapunov) solve per step; from a stabilizing ``P`` the iteration
+    converges quadratically (Hewer 1971). A step is kept only if it lowers the residual.
+    """
+    return _refine(_DARE, A, B, Q, R, S, P, steps, target)
+
+
+def _refine(eq: _Equation, A, B, Q, R, S, P, steps, target):
     if not np.all(np.isfinite(P)):
         return P
-    best, best_res = P, care_residual(A, B, Q, P, R, S)
+    best, best_res = P, eq.residual(A, B, Q, P, R, S)
+    Rm = np.eye(B.shape[1]) if R is None else R
     for _ in range(steps):
         if best_res <= target:
             break
-        PBS = best @ B if S is None else best @ B + S
-        K = -(PBS.T if R is None else np.linalg.solve(R, PBS.T))
+        K, _ = eq.gain(A, B, best, R, S)
         Ak = A + B @ K
-        rhs = Q + K.T @ (K if R is None else R @ K)
+        rhs = Q + K.T @ Rm @ K
         if S is not None:
             rhs = rhs + S @ K + K.T @ S.T
-        try:
-            with warnings.catch_warnings():
-                # scipy perturbs a singular Lyapunov operator (A + BK not stabilizing: a
-                # candidate that verification rejects anyway) and says so; the step is
-                # judged by its residual below, and the result by _verified.
-                warnings.filterwarnings("ignore", "Input .* eigenvalue pair", RuntimeWarning)
-                Pn = sla.solve_continuous_lyapunov(Ak.T, -rhs)
+        try:  # (A + BK)ᵀP⁺ + P⁺(A + BK) = −rhs, or its Stein form, by the Schur method
+            Pn = Lyapunov(Ak.T, discrete=eq.kind == "DARE").solve(-(rhs + rhs.T) / 2)
         except (np.linalg.LinAlgError, ValueError):
             break
+        if not np.all(np.isfinite(Pn)):  # A + BK not stabilizing: a singular equation
+            break
         Pn = (Pn + Pn.T) / 2
-        res = care_residual(A, B, Q, Pn, R, S)
+        res = eq.residual(A, B, Q, Pn, R, S)
         if not res < best_res:
             break
         best, best_res = Pn, res
     return best
 
 
-def _verified(A, B, Q, R, S, P, backend, rtol, name) -> CareSolution:
+def _verified(eq: _Equation, A, B, Q, R, S, P, backend, rtol, name) -> RiccatiSolution:
     if not np.all(np.isfinite(P)):
         raise RiccatiError(f"{name}: the {backend} back end returned a non-finite solution")
     asym = np.linalg.norm(P - P.T) / max(np.linalg.norm(P), np.finfo(float).tiny)
     if asym > 1e-8:
         raise RiccatiError(f"{name}: the {backend} solution is not symmetric ({asym:.1e})")
     P = (P + P.T) / 2
-    res = care_residual(A, B, Q, P, R, S)
+    res = eq.residual(A, B, Q, P, R, S)
     if not res <= rtol:
         raise RiccatiError(
             f"{name}: relative residual {res:.2e} of the {backend} solution exceeds {rtol:.0e}"
         )
-    PBS = P @ B if S is None else P @ B + S
-    K = -(PBS.T if R is None else np.linalg.solve(R, PBS.T))
+    K, Rt = eq.gain(A, B, P, R, S)
     eigs = np.linalg.eigvals(A + B @ K)
-    worst = eigs[np.argmax(eigs.real)] if eigs.size else None
-    if worst is not None and not worst.real < 0:
-        raise RiccatiError(
-            f"{name}: the {backend} solution is not stabilizing: A + BK has "
-            f"the eigenvalue {worst:.6g}; is (A, B) stabilizable and "
-            f"(Q, A) free of unobservable imaginary-axis modes?"
+    worst = eq.unstable(eigs)
+    if worst is not None:
+        where = "an unobservable imaginary-axis mode" if eq.kind == "CARE" else (
+            "an unobservable unit-circle mode"
         )
-    return CareSolution(frozen(P), frozen(K), res, frozen(eigs), backend)
+        raise RiccatiError(
+            f"{name}: the {backend} solution is not stabilizing: A + BK has the eigenvalue "
+            f"{worst:.6g}, not {eq.stable}; is (A, B) stabilizable and (Q, A) free of {where}?"
+        )
+    return RiccatiSolution(
+        frozen(P), frozen(K), res, frozen(eigs), backend, None if Rt is None else frozen(Rt)
+    )

@@ -62,41 +62,37 @@ class PatternSylvester:
     def __init__(self, M: np.ndarray, Lam: np.ndarray, *, min_rcond: float = 1e-13) -> None:
         self.M = np.asarray(M, dtype=float)
         self.Lam = np.asarray(Lam, dtype=float)
-        n = self.M.shape[0]
-        r = self.Lam.shape[0]
-        T, W = sla.schur(self.Lam.astype(complex), output="complex")  # Λ = W T Wᴴ
-        self._T = T
-        self._W = W
-        anorm = np.linalg.norm(self.M, 1) + np.max(np.abs(np.diag(T)), initial=0.0)
-        tol = 8 * np.finfo(float).eps * max(1.0, float(np.linalg.norm(self.Lam, 1)))
-        factors: list[tuple[complex, np.ndarray, np.ndarray]] = []
-        self._factor_of: list[tuple[np.ndarray, np.ndarray]] = []
-        eye = np.eye(n)
-        for k in range(r):
-            t = complex(T[k, k])
-            found = None
-            for s, lu, piv in factors:
-                if abs(t - s) <= tol:
-                    found = (lu, piv)
-                    break
-                if abs(t - s.conjugate()) <= tol:  # LU(M − s̄ I) = conj(LU(M − s I)), M real
-                    found = (lu.conj(), piv)
-                    break
-            if found is None:
-                shifted = self.M - t.real * eye if t.imag == 0.0 else self.M - t * eye
-                with warnings.catch_warnings():  # singularity is reported below via rcond
-                    warnings.simplefilter("ignore", sla.LinAlgWarning)
-                    lu, piv = sla.lu_factor(shifted, check_finite=False)
-                gecon = lapack.zgecon if np.iscomplexobj(lu) else lapack.dgecon
-                rcond, _ = gecon(lu, anorm, norm="1")
-                if not rcond > min_rcond:
-                    raise np.linalg.LinAlgError(
-                        f"M − λI is singular for the eigenvalue λ = {t:.6g} of Λ "
-                        f"(rcond = {rcond:.2e}): the spectra of M and Λ overlap"
-                    )
-                factors.append((t, lu, piv))
-                found = (lu, piv)
-            self._factor_of.append(found)
+        self._min_rcond = min_rcond
+        self._anorm = np.linalg.norm(self.M, 1)
+        self._tol = 8 * np.finfo(float).eps * max(1.0, float(np.linalg.norm(self.Lam, 1)))
+        self._factors: list[tuple[complex, np.ndarray, np.ndarray]] = []
+        self._T, self._W, self._factor_of = self._schur(self.Lam)
+
+    def _schur(self, Lam):
+        """Λ = W T Wᴴ (complex Schur) and the factorization of M − t_kk I for each k."""
+        T, W = sla.schur(np.asarray(Lam, dtype=float).astype(complex), output="complex")
+        return T, W, [self._factor(complex(t)) for t in np.diag(T)]
+
+    def _factor(self, t: complex):
+        for s, lu, piv in self._factors:
+            if abs(t - s) <= self._tol:
+                return lu, piv
+            if abs(t - s.conjugate()) <= self._tol:  # LU(M − s̄ I) = conj(LU(M − s I)), M real
+                return lu.conj(), piv
+        eye = np.eye(self.M.shape[0])
+        shifted = self.M - t.real * eye if t.imag == 0.0 else self.M - t * eye
+        with warnings.catch_warnings():  # singularity is reported below via rcond
+            warnings.simplefilter("ignore", sla.LinAlgWarning)
+            lu, piv = sla.lu_factor(shifted, check_finite=False)
+        gecon = lapack.zgecon if np.iscomplexobj(lu) else lapack.dgecon
+        rcond, _ = gecon(lu, self._anorm + abs(t), norm="1")
+        if not rcond > self._min_rcond:
+            raise np.linalg.LinAlgError(
+                f"M − λI is singular for the eigenvalue λ = {t:.6g} of Λ "
+                f"(rcond = {rcond:.2e}): the spectra of M and Λ overlap"
+            )
+        self._factors.append((t, lu, piv))
+        return lu, piv
 
     def solve(self, R: np.ndarray) -> np.ndarray:
         """Solve ``M X − X Λ = R``.
@@ -111,19 +107,39 @@ class PatternSylvester:
         X : ndarray of the same shape as ``R``
             Real when ``M``, Λ and ``R`` are real.
         """
+        return self._solve(R)
+
+    def solve_transposed(self, R: np.ndarray, Lam=None) -> np.ndarray:
+        """Solve ``Mᵀ X − X L = R`` for ``L = Λ`` or another L with the same eigenvalues
+        (e.g. Λᵀ), with the same factorizations (``(M − λI)ᵀ = Mᵀ − λI``): the adjoint
+        equation of an accuracy estimate costs no new LU factorization.
+
+        Examples
+        --------
+        >>> M = np.array([[-1.0, 2.0], [0.0, -3.0]]); Lam = np.array([[0.0, 2.0], [-1.0, 0.0]])
+        >>> S = PatternSylvester(M, Lam)
+        >>> X = S.solve_transposed(np.eye(2), Lam.T)
+        >>> bool(np.allclose(M.T @ X - X @ Lam.T, np.eye(2)))
+        True
+        """
+        schur = (self._T, self._W, self._factor_of) if Lam is None else self._schur(Lam)
+        return self._solve(R, trans=1, schur=schur)
+
+    def _solve(self, R, trans: int = 0, schur=None) -> np.ndarray:
+        T, W, factor_of = (self._T, self._W, self._factor_of) if schur is None else schur
         R = np.asarray(R)
         stacked = R.ndim == 3
         Rs = R if stacked else R[:, :, None]
         n, r, m = Rs.shape
-        Rhat = np.einsum("nim,ik->nkm", Rs, self._W)  # R W
+        Rhat = np.einsum("nim,ik->nkm", Rs, W)  # R W
         Xhat = np.empty((n, r, m), dtype=complex)
         for k in range(r):
             rhs = Rhat[:, k, :]
             if k:
-                rhs = rhs + np.einsum("njm,j->nm", Xhat[:, :k, :], self._T[:k, k])
-            lu, piv = self._factor_of[k]
-            Xhat[:, k, :] = sla.lu_solve((lu, piv), rhs, check_finite=False)
-        X = np.einsum("nkm,ik->nim", Xhat, self._W.conj())  # X = X̂ Wᴴ
+                rhs = rhs + np.einsum("njm,j->nm", Xhat[:, :k, :], T[:k, k])
+            lu, piv = factor_of[k]
+            Xhat[:, k, :] = sla.lu_solve((lu, piv), rhs, trans=trans, check_finite=False)
+        X = np.einsum("nkm,ik->nim", Xhat, W.conj())  # X = X̂ Wᴴ
         if not np.iscomplexobj(R):
             X = X.real
         return X if stacked else X[:, :, 0]

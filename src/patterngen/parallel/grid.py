@@ -1,10 +1,10 @@
 """Sweep parameters: ``PATH=GRID`` on a spec mapping, and their full product grid.
 
-A parameter addresses one value of a spec mapping (:mod:`patterngen.spec`), in either
+A parameter addresses one value of a spec mapping (:mod:`patterngen.io.spec`), in either
 plant form (generalized ``A, B1, …`` or LQG ``A, B, C, Q, R, …``):
 
 ==================== ==================================================================
-``pattern.omega``    a field of a named pattern (:mod:`patterngen.spec_patterns`);
+``pattern.omega``    a field of a named pattern (:mod:`patterngen.io.patterns`);
                      ``pattern.0.omega`` in a list of blocks, ``pattern.phases.1`` an
                      element of a list: dotted segments, integers index lists
 ``KEY=GRID``         a plain scalar key (a number in the spec), or a builder field
@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
-from ..spec_patterns import BUILDER_FIELDS
+from ..io.patterns import BUILDER_FIELDS
 
 __all__ = ["MAX_POINTS", "Parameter", "apply", "grid_points", "parse_grid", "parse_parameter"]
 

@@ -165,9 +165,9 @@ def sweep(
     Parameters
     ----------
     base : mapping or callable
-        A spec mapping (as read from a JSON/TOML spec, :mod:`patterngen.spec`) whose values
+        A spec mapping (as read from a JSON/TOML spec, :mod:`patterngen.io.spec`) whose values
         the parameters replace; or a picklable callable ``build(**values)`` returning a
-        spec mapping, a :class:`patterngen.spec.Spec`, or ``(plant, pattern)`` /
+        spec mapping, a :class:`patterngen.io.spec.Spec`, or ``(plant, pattern)`` /
         ``(plant, pattern, X, U)``.
     grid : mapping or sequence of str
         ``{name: GRID}`` (GRID a string such as ``"0.2:3.0:60"`` or ``"0.01:1:20:log"``, or a
@@ -265,7 +265,7 @@ def _design_point(task) -> SweepRow:
     import warnings
 
     from ..design import design
-    from ..spec import Spec, spec_from_mapping
+    from ..io.spec import Spec, spec_from_mapping
 
     base, params, names, values, method, verify = task
     t0 = time.perf_counter()

@@ -4,7 +4,7 @@
   controller, exact matrix-exponential discretization, and the steady state (11) that
   Theorem 2 predicts after each impulse; a discrete plant and controller are iterated at
   their samples (:func:`simulate_discrete`).
-* :func:`simulate_nonlinear` — a :class:`~patterngen.nonlinear_plant.NonlinearPlant`
+* :func:`simulate_nonlinear` — a :class:`~patterngen.problem.nonlinear.NonlinearPlant`
   with an LTI controller or one with a nonlinear pattern generator (54).
 """
 

@@ -7,7 +7,7 @@ elsewhere. Samples are taken *before* w(k) acts on the state, and ``u(k)``, ``y(
 include their direct parts ``D_K D2 w(k)``, ``D2 w(k)`` (finite numbers, unlike the
 continuous impulses). After an impulse at sample k_j the loop converges to
 ``x(k) → X Λ^{k − k_j} ρ_o`` with ``ρ_o = Y_cl x_cl(k_j) + Λ⁻¹ Y_cl B_cl w_o``
-(:mod:`patterngen.analysis.discrete`).
+(:mod:`patterngen.timebase`).
 """
 
 from __future__ import annotations

@@ -19,8 +19,8 @@ import scipy.linalg as sla
 from .._arrays import as_matrix, frozen
 from ..analysis import check_admissible, closed_loop
 from ..errors import AdmissibilityError, DimensionError
-from ..pattern import TargetPattern
-from ..plant import GeneralizedPlant
+from ..problem.pattern import TargetPattern
+from ..problem.plant import GeneralizedPlant
 from ._inputs import GRID_RTOL, controller_state_names, impulse_list, initial_state, time_grid
 from .result import Simulation, SteadyState
 

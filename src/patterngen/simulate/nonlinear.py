@@ -1,6 +1,6 @@
 """Simulation of a nonlinear plant in closed loop with a (possibly nonlinear) controller.
 
-The plant is a :class:`~patterngen.nonlinear_plant.NonlinearPlant` ``ẋ = f(t, x, u)``
+The plant is a :class:`~patterngen.problem.nonlinear.NonlinearPlant` ``ẋ = f(t, x, u)``
 with impulse jumps ``x⁺ = J(x⁻, w_o)``; the controller is LTI (``ẋ_K = A_K x_K + B_K y``,
 ``u = C_K x_K + D_K y``) or a :class:`~patterngen.generators.GeneratorController` (the
 pattern generator (54)). Between impulses the closed loop is integrated with scipy's
@@ -19,8 +19,8 @@ from .._arrays import frozen
 from ..analysis import controller_arrays
 from ..errors import DimensionError, SimulationError
 from ..generators import GeneratorController
-from ..nonlinear_plant import NonlinearPlant
-from ..plant import GeneralizedPlant
+from ..problem.nonlinear import NonlinearPlant
+from ..problem.plant import GeneralizedPlant
 from ._inputs import GRID_RTOL, controller_state_names, impulse_list, initial_state, time_grid
 from .result import Simulation
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..pattern import TargetPattern, combine, jordan, oscillation
-from ..plant import GeneralizedPlant
+from ..problem.pattern import TargetPattern, combine, jordan, oscillation
+from ..problem.plant import GeneralizedPlant
 
 __all__ = [
     "TABLE_I",

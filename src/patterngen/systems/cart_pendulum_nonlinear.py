@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..nonlinear_plant import NonlinearPlant
+from ..problem.nonlinear import NonlinearPlant
 from .cart_pendulum import CartPendulum, linear_plant
 
 __all__ = [

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..pattern import TargetPattern
-from ..plant import GeneralizedPlant
+from ..problem.pattern import TargetPattern
+from ..problem.plant import GeneralizedPlant
 
 __all__ = ["oscillator_chain"]
 

@@ -26,8 +26,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..pattern import TargetPattern, combine, constant, oscillation
-from ..plant import GeneralizedPlant
+from ..problem.pattern import TargetPattern, combine, constant, oscillation
+from ..problem.plant import GeneralizedPlant
 
 __all__ = [
     "Formation",

@@ -25,7 +25,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ...design import DesignResult, design
-from ...design.controller import controller_48
+from ...design.theorem2.controller import controller_48
 from ...generators import HopfBlock, PatternGenerator, RateBlock, augment
 from ...simulate import (
     Simulation,

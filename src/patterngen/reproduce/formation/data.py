@@ -31,7 +31,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ...design import DesignResult, baseline, design
-from ...design.h2 import riccati_pair
+from ...design.theorem2.riccati import riccati_pair
 from ...parallel import RobustnessResult, SweepResult, open_engine, robustness, sweep
 from ...simulate import Simulation, simulate_linear
 from ...systems import formation as fm
@@ -314,7 +314,7 @@ def summary(demo: FormationDemo) -> dict:
 
 def spec_mapping(demo: FormationDemo) -> dict:
     """The exact plant, Λ, Π and (X, U) of the design in the spec format of
-    :mod:`patterngen.spec` (``patterngen design spec.json`` recomputes the cost)."""
+    :mod:`patterngen.io.spec` (``patterngen design spec.json`` recomputes the cost)."""
     p, res = demo.design.plant, demo.design
     out = {k: getattr(p, k).tolist() for k in ("A", "B1", "B2", "C1", "D1", "C2", "D2", "Cp", "Dp")}
     out.update(
