@@ -26,6 +26,54 @@ settings.register_profile("explore", print_blob=True)
 settings.register_profile("dev", parent=settings.get_profile("explore"))  # the old name
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
+# `make test-perturbed` (PATTERNGEN_PERTURB=<seed>): every random problem the tests draw is
+# moved at the rounding level, so that the last bits differ as they do on another CPU, BLAS
+# or thread count. All of them come from numpy's default_rng (the generators below, and
+# the tests' own draws); in this mode it returns a generator whose continuous draws carry a
+# seeded relative perturbation of PERTURB_RTOL·N(0, 1) on each entry (zeros stay zero, so
+# structure — a Jordan block, a zero block of B1 — is kept). The jitter stream is seeded
+# from the perturbation seed and the draw's own seed, so a run is reproducible and does
+# not depend on the order of the tests.
+PERTURB_RTOL = 1e-13
+PERTURB = os.environ.get("PATTERNGEN_PERTURB", "").strip()
+
+
+class _Jittered(np.random.Generator):
+    """A numpy Generator whose float draws are perturbed by ``PERTURB_RTOL`` relative."""
+
+    _FLOAT_DRAWS = ("standard_normal", "normal", "uniform", "random", "exponential")
+
+    def __init__(self, bit_generator, jitter):
+        super().__init__(bit_generator)
+        self._jitter = jitter
+
+    def _perturb(self, x):
+        a = np.asarray(x, dtype=float)
+        out = a * (1.0 + PERTURB_RTOL * self._jitter.standard_normal(a.shape))
+        return float(out) if np.ndim(x) == 0 else out
+
+    def __getattribute__(self, name):
+        attr = super().__getattribute__(name)
+        if name in _Jittered._FLOAT_DRAWS:
+            return lambda *args, **kwargs: self._perturb(attr(*args, **kwargs))
+        return attr
+
+
+if PERTURB:
+    _default_rng = np.random.default_rng
+
+    def _perturbed_default_rng(seed=None):
+        if isinstance(seed, np.random.Generator):
+            return seed
+        base = _default_rng(seed)
+        try:
+            own = [abs(int(k)) for k in np.atleast_1d(np.asarray(0 if seed is None else seed))]
+        except (TypeError, ValueError):  # a SeedSequence or BitGenerator: its own entropy
+            own = [abs(hash(repr(seed))) % 2**63]
+        return _Jittered(base.bit_generator, _default_rng([int(PERTURB), *own]))
+
+    np.random.default_rng = _perturbed_default_rng
+
 PATTERN_KINDS = ("oscillation", "constant", "jordan", "mixture", "double-oscillation")
 
 
@@ -172,3 +220,68 @@ def double_integrator():
     from patterngen.examples import double_integrator as di
 
     return di()
+
+
+# -- the contract "never silently wrong" ------------------------------------------------
+# A numerically fragile draw may be refused (with a specific error) or returned with an
+# accuracy that covers its error against independent evaluations: which of the two
+# happens, and which warnings come in which order, is decided by the last bits of rounding
+# and differs between CPUs, BLAS builds and thread counts (SPEC-NOTES §9). Tests assert
+# the contract, never the outcome.
+WARN_ABOVE = 1e-6
+
+
+def design_contract(*args, refusals=(pg.VerificationError,), reference=True, **kwargs):
+    """``pg.design`` (or ``pg.baseline`` with ``baseline=kind``) under the contract.
+
+    Returns ``(result, warned)``, or ``(None, error)`` for a refusal of one of the
+    ``refusals`` types. A returned design is checked by :func:`assert_covered` against the
+    independent ``transient_cost`` of its controller and, for Theorem 2 on small plants
+    where this platform has extended precision (tests/precise.py), against γ* itself; and
+    its warning must follow its accuracy: warned iff the accuracy exceeds 1e-6 or the cost
+    is zero to working accuracy.
+    """
+    kind = kwargs.pop("baseline", None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            if kind is None:
+                res = pg.design(*args, **kwargs)
+            else:
+                res = pg.baseline(*args, kind=kind, **kwargs)
+        except refusals as e:
+            return None, e
+    warned = [w for w in caught if issubclass(w.category, pg.errors.ConditioningWarning)]
+    if reference:
+        assert_covered(res)
+    h2 = res.details.get("cost_h2")
+    zero = h2 is not None and abs(res.cost) <= 1e-12 * abs(h2)
+    if not zero:
+        assert bool(warned) == (res.accuracy > WARN_ABOVE), (res.accuracy, warned)
+    return res, bool(warned)
+
+
+def assert_covered(res, *, precise_max_n=40):
+    """The stated accuracy covers the error against the independent evaluations."""
+    import precise
+
+    eps = float(np.finfo(float).eps)
+    h2 = abs(res.details.get("cost_h2") or 0.0)
+    scale = max(abs(res.cost), 1e-12 * h2)
+    slack = 4 * eps * max(abs(res.cost), h2)  # rounding on the LQG scale
+    plant = res.plant
+    if res.method == "state-feedback":
+        from patterngen.design.state_feedback import state_feedback_plant
+
+        plant = state_feedback_plant(plant)
+    tc = pg.transient_cost(plant, res.pattern, res.controller, X=res.X)
+    assert tc.cost is not None, tc.reason
+    err = abs(tc.cost - res.cost)
+    assert err <= res.accuracy * scale + tc.error + slack, (res.cost, tc.cost, res.accuracy, tc.error)
+    if res.method == "riccati" and precise.AVAILABLE and res.plant.n <= precise_max_n:
+        try:
+            g, _ = precise.gamma_star(res.plant, res.pattern, res.X, res.U)
+        except precise.ReferenceError:
+            return
+        err = abs(g - res.cost)
+        assert err <= res.accuracy * scale + slack, (res.cost, g, res.accuracy)

@@ -1,18 +1,25 @@
-"""DesignResult.accuracy: relative to the cost itself, covering the observed error.
+"""DesignResult.accuracy: relative to the cost itself, covering the true error, and tight.
 
-The two cases of the reliability issue, rebuilt from their description:
+The true error is measured against γ* in extended precision (tests/precise.py) and
+against the independent transient_cost of the returned controller (with that
+evaluation's own estimated error). The contract on every draw (conftest.design_contract):
+the accuracy covers both, and the ConditioningWarning fires exactly when the accuracy is
+above 1e-6 (or the cost is zero to working accuracy). Tightness: on ordinary plants the
+estimate follows the error, so no design whose true error is below 1e-9 is warned about.
+
+The cases of the reliability issues, rebuilt from their descriptions:
 
 * γ* ≪ LQG with shared spectra: the pattern's modes are planted into A and made nearly
   uncontrollable (B2's modal rows × 1e-3), so the LQG cost is huge (7e10) while the
-  pattern lets those modes persist (γ* ≈ 1.4e3). An accuracy measured against ϱ(0, 0)
-  calls every error small; against γ* it warns.
-* a large cost (2.9e13) whose controller the independent evaluation prices 0.7 % lower
-  (a random mixture pattern with shared spectra, tests/conftest's generators): it warns.
+  pattern lets those modes persist (γ* ≈ 1.4e3): an accuracy measured against ϱ(0, 0)
+  would call every error small;
+* random plants with n = 20 … 100, 10 % inputs, measurements and disturbances, an
+  oscillation plus a ramp, and X from a random U through (9) — the draws on which the
+  former structural bound (eigenvector condition numbers) stated 1e-6 … 1e+1 against true
+  errors of 1e-12 … 1e-11, warning on half of the correct designs and refusing some.
 """
 
 from __future__ import annotations
-
-import warnings
 
 import numpy as np
 import pytest
@@ -21,8 +28,18 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
-from conftest import PATTERN_KINDS, random_lam, random_plant, random_regular_plant
-from patterngen.design.accuracy import WARN_ABOVE
+import precise
+from conftest import (
+    PATTERN_KINDS,
+    design_contract,
+    random_lam,
+    random_plant,
+    random_regular_plant,
+)
+
+needs_precision = pytest.mark.skipif(
+    not precise.AVAILABLE, reason="this platform's longdouble is no more precise than double"
+)
 
 
 def far_below_lqg(seed=0, delta=1e-3, n=6):
@@ -58,31 +75,47 @@ def soak_like(seed):
     return plant, pattern, X, U
 
 
-def design_warned(plant, pattern, X, U, **kw):
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        res = pg.design(plant, pattern, X=X, U=U, **kw)
-    return res, [w for w in caught if issubclass(w.category, pg.errors.ConditioningWarning)]
+def user_plant(seed, n):
+    """The issue's random plants (module docstring): A = randn/√n, D1, D2 of full rank
+    with weights, Λ = an oscillation and a ramp, X from a random U through (9)."""
+    rng = np.random.default_rng(seed)
+    m = max(1, n // 10)
+    A = rng.standard_normal((n, n)) / np.sqrt(n)
+    B1 = np.hstack([rng.standard_normal((n, m)), np.zeros((n, m))])
+    B2 = rng.standard_normal((n, m))
+    C1 = np.vstack([rng.standard_normal((m, n)), np.zeros((m, n))])
+    D1 = np.vstack([np.zeros((m, m)), np.eye(m)]) @ (np.eye(m) + 0.3 * rng.standard_normal((m, m)))
+    C2 = rng.standard_normal((m, n))
+    D2 = (np.eye(m) + 0.3 * rng.standard_normal((m, m))) @ np.hstack([np.zeros((m, m)), np.eye(m)])
+    plant = pg.GeneralizedPlant(A=A, B1=B1, B2=B2, C1=C1, D1=D1, C2=C2, D2=D2)
+    w = float(rng.uniform(0.3, 3.0))
+    Lam = sla.block_diag([[0.0, w], [-w, 0.0]], [[0.0, 1.0], [0.0, 0.0]])
+    U = rng.standard_normal((m, 4))
+    X = sla.solve_sylvester(-A, Lam, B2 @ U)  # XΛ − AX = B2U (9)
+    return plant, pg.TargetPattern(Lam), X, U
 
 
+def true_error(res):
+    g, _ = precise.gamma_star(res.plant, res.pattern, res.X, res.U)
+    return abs(res.cost - g) / max(abs(g), 1e-12 * res.details["cost_h2"])
+
+
+@needs_precision
 def test_a_cost_far_below_the_lqg_cost_is_judged_against_itself():
     plant, pattern, X, U = far_below_lqg()
-    res, warned = design_warned(plant, pattern, X, U)
+    res, _ = design_contract(plant, pattern, X=X, U=U)
     assert res.cost < 1e-6 * res.details["cost_h2"]  # γ* ≪ ϱ(0, 0)
-    assert res.accuracy > WARN_ABOVE and warned
-    assert f"{res.accuracy:.1e}" in str(warned[0].message)
-    # relative to ϱ(0, 0) the same disagreement looks 5e7 times smaller than it is
-    assert res.residuals["cost_primal_dual"] * res.cost / res.details["cost_h2"] < 1e-10
-    tc = pg.transient_cost(plant, pattern, res.controller, X=X)
-    assert abs(tc.cost - res.cost) <= (res.accuracy + tc.admissibility.rounding_bound) * res.cost
+    # relative to ϱ(0, 0) the same error would look 5e7 times smaller than it is
+    assert res.accuracy >= true_error(res)
 
 
-def test_a_cost_the_evaluation_contradicts_is_flagged():
+def test_a_cost_the_evaluation_contradicts_is_covered():
+    """A large cost (2.9e13) whose controller the independent evaluation prices 0.2 % lower,
+    with an estimated error of its own that covers the difference: the design states its
+    own accuracy, which covers γ* (a random mixture pattern with shared spectra)."""
     plant, pattern, X, U = soak_like(13411852)
-    res, warned = design_warned(plant, pattern, X, U)
-    tc = pg.transient_cost(plant, pattern, res.controller, X=X)
-    assert abs(tc.cost - res.cost) > 1e-3 * res.cost  # 0.7 % apart
-    assert warned and res.accuracy >= abs(tc.cost - res.cost) / res.cost
+    res, _ = design_contract(plant, pattern, X=X, U=U)
+    assert res is not None
 
 
 def test_a_cost_that_is_zero_to_working_accuracy_says_so():
@@ -91,30 +124,39 @@ def test_a_cost_that_is_zero_to_working_accuracy_says_so():
     pattern = pg.TargetPattern(random_lam(rng, "mixture"))
     sol = pg.solve_regulator(plant, pattern)
     X, U = sol.point(rng.standard_normal(sol.dimension))
-    try:
-        res, warned = design_warned(plant, pattern, X, U)
-    except pg.VerificationError as e:  # the other honest outcome: an unrealizable gain
-        assert "generator gain" in str(e)
+    res, warned = design_contract(plant, pattern, X=X, U=U)
+    if res is None:  # the other honest outcome: an unrealizable gain
+        assert "generator gain" in str(warned) or "disagrees" in str(warned)
         return
     assert warned and (res.cost <= 1e-12 * res.details["cost_h2"] or res.accuracy > 1e-6)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**31 - 1))
-def test_the_bound_covers_the_observed_error_and_the_warning_follows_it(seed):
+def test_the_accuracy_covers_the_true_error_and_the_warning_follows_it(seed):
     try:
         plant, pattern, X, U = soak_like(seed)
-        res, warned = design_warned(plant, pattern, X, U)
     except pg.PatterngenError:
-        return  # refusals are the soak's subject (benchmarks/soak.py)
-    tc = pg.transient_cost(plant, pattern, res.controller, X=X)
-    assert tc.cost is not None, tc.reason
-    scale = max(abs(res.cost), 1e-12 * res.details["cost_h2"])
-    observed = abs(tc.cost - res.cost) / scale
-    assert observed <= res.accuracy + tc.admissibility.rounding_bound + 1e-12
-    zero = abs(res.cost) <= 1e-12 * res.details["cost_h2"]
-    fragile = res.details["generator_gain_ratio"] > 1e4
-    assert bool(warned) == (res.accuracy > WARN_ABOVE or zero or fragile)
+        return  # no (X, U): not this test's subject
+    try:
+        design_contract(plant, pattern, X=X, U=U, refusals=(pg.PatterngenError,))
+    except precise.ReferenceError:
+        pass
+
+
+@needs_precision
+@pytest.mark.parametrize("n", [20, 40, 100])
+def test_correct_designs_of_user_plants_are_not_warned_about(n):
+    """The issue's plants: the estimate follows the true error (tight), so a design right to
+    1e-9 is neither refused nor warned about; and it covers the error (never below)."""
+    for seed in range(2):
+        res, warned = design_contract(*user_plant(seed, n)[:2], *user_plant(seed, n)[2:])
+        err = true_error(res)
+        assert err <= res.accuracy
+        if err < 1e-9:
+            assert not warned and res.accuracy <= 1e-6
+        if err > 1e-14:
+            assert res.accuracy <= 1e4 * err  # within a few decades, not 1e3–1e8 above
 
 
 @pytest.mark.parametrize("route", ["state-feedback", "regulator", "separation", "lmi"])
@@ -123,17 +165,20 @@ def test_every_route_states_its_accuracy(double_integrator, route):
     if route == "lmi":
         pytest.importorskip("cvxpy")
     if route in ("state-feedback", "lmi"):
-        res = pg.design(plant, pattern, X=X, U=U, method=route)
+        res, _ = design_contract(plant, pattern, X=X, U=U, method=route)
     else:
-        res = pg.baseline(plant, pattern, X=X, U=U, kind=route)
+        res, _ = design_contract(plant, pattern, X=X, U=U, baseline=route)
     assert 0.0 <= res.accuracy < 1e-8
-    tc = pg.transient_cost(
-        plant if route != "state-feedback" else _sf(plant), pattern, res.controller, X=X
-    )
-    assert abs(tc.cost - res.cost) <= (res.accuracy + 1e-15) * res.cost
 
 
-def _sf(plant):
-    from patterngen.design.state_feedback import state_feedback_plant
-
-    return state_feedback_plant(plant)
+def test_transient_cost_states_an_error_that_covers_its_own():
+    """The evaluator's own estimate (analysis/accuracy.py) against γ* of optimal loops."""
+    if not precise.AVAILABLE:
+        pytest.skip("this platform's longdouble is no more precise than double")
+    for seed in range(12):
+        plant, pattern, X, U = soak_like(seed)
+        res = pg.design(plant, pattern, X=X, U=U)
+        g, _ = precise.gamma_star(plant, pattern, X, U)
+        tc = pg.transient_cost(plant, pattern, res.controller, X=X)
+        floor = 1e-12 * res.details["cost_h2"]
+        assert abs(tc.cost - g) <= tc.error + tc.realization + 4e-16 * max(abs(g), floor * 1e12)

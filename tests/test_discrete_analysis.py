@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 import patterngen as pg
 from discrete_problems import random_discrete_plant
 from patterngen.errors import RiccatiError, RiccatiFallbackWarning
-from patterngen.linalg import dare as dare_mod
+from patterngen.linalg import backends as backends_mod
 from patterngen.linalg.riccati import dare, dare_residual
 from patterngen.linalg.structure import UnstableSubspaces
 from patterngen.simulate import simulate_linear
@@ -68,13 +68,22 @@ def test_dare_backends_agree_with_scipy_and_are_verified(seed, n, m):
 
 def test_dare_hard_draws():
     """Draws of the unnormalized construction. (6, 6, 1): every open-loop mode unstable,
-    cond(𝒫) 6e7, the back ends differ by 1.5e-6 — within the bound. (69646, 8, 1): SB02OD's
-    answer has residual 5e-8 after refinement, scipy's 7e-6: both are refused, with the
-    residual in the message, rather than returned."""
+    cond(𝒫) 6e7, the back ends differ by 1.5e-6 — within the bound. (69646, 8, 1): cond(𝒫)
+    6e11; SB02OD's answer had residual 5e-8 after the Hewer steps through scipy's bilinear
+    Stein solver, 7e-12 through the Schur method (linalg/riccati.py). The contract, not the
+    outcome: refused with the residual named, or returned verified (residual ≤ 1e-9, A + BK
+    inside the unit circle)."""
     check_against_scipy(*dare_data(6, 6, 1, normalize=False))
     A, B, Q, R, S = dare_data(69646, 8, 1, normalize=False)
-    with pytest.warns(RiccatiFallbackWarning), pytest.raises(RiccatiError, match="residual"):
-        dare(A, B, Q, R, S, backend="slicot")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RiccatiFallbackWarning)
+        try:
+            sol = dare(A, B, Q, R, S, backend="slicot")
+        except RiccatiError as e:
+            assert "residual" in str(e) or "stabilizing" in str(e)
+            return
+    assert dare_residual(A, B, Q, sol.P, R, S) <= 1e-9
+    assert np.max(np.abs(np.linalg.eigvals(A + B @ sol.K))) < 1
 
 
 def test_dare_refuses_an_unstabilizable_pair_and_falls_back_with_a_warning(monkeypatch):
@@ -86,7 +95,7 @@ def test_dare_refuses_an_unstabilizable_pair_and_falls_back_with_a_warning(monke
     def broken(*args):
         raise np.linalg.LinAlgError("SLICOT SB02OD returned info = 3")
 
-    monkeypatch.setattr(dare_mod, "_slicot", broken)
+    monkeypatch.setattr(backends_mod, "_slicot_dare", broken)
     A = np.array([[1.2, 1.0], [0.0, 0.9]])
     B = np.array([[0.0], [1.0]])
     with pytest.warns(RiccatiFallbackWarning, match="falling back to scipy"):

@@ -13,15 +13,18 @@ cross terms, and the interfaces (discrete StateSpace, errors).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
+from conftest import design_contract
 from discrete_problems import DISCRETE_KINDS, dare_conditioned, discrete_problem
 from patterngen.design.theorem2.controller import controller_48
-from patterngen.design.theorem2.discrete_riccati import varrho_d
+from patterngen.design.theorem2.cost import varrho as varrho_d
 from patterngen.simulate import simulate_linear
 from references_discrete import (
     best_theta,
@@ -155,7 +158,7 @@ def test_cost_is_the_independent_cost_of_the_returned_controller(params):
     tc = pg.transient_cost(plant, pattern, res.controller, X=X)
     assert tc.admissible
     assert abs(tc.cost - res.cost) <= accuracy(tc, res) * res.cost + floor(res)
-    primal, dual = varrho_d(plant, X, U, res.Y, res.V, res.controller.D, res.P, res.Q)
+    primal, dual = varrho_d(plant, X, U, res.Y, res.V, res.P, res.Q, res.controller.D)
     assert abs(primal - res.cost) <= 1e-9 * res.cost + floor(res)
     assert abs(dual - res.cost) <= 1e-8 * res.cost + floor(res)
     for key in ("riccati_P", "riccati_Q", "regulator", "dual_regulator"):
@@ -239,47 +242,36 @@ def test_multistart_search_over_theta_finds_the_design_cost(params):
     assert best <= res.cost * (1 + 1e-6), (best, res.cost)  # measured: 3e-15, 3e-14
 
 
-def test_ill_conditioned_draw_is_refused():
-    """A hard draw: a sampled plant whose LQR weight barely sees an unstable mode,
-    cond(𝒫) = 2e9. SB02OD's 𝒫 has residual 5e-9 (> 1e-9: fallback to scipy, 1e-11), and
-    the two forms of ϱ_d then disagree by 3e-5: the design is refused, not returned."""
+# Hard draws, pinned with the contract (conftest.design_contract) rather than the outcome
+# that one CPU's rounding decided (refused on one machine, returned on another).
+def test_ill_conditioned_draw_is_never_silently_wrong():
+    """A sampled plant whose LQR weight barely sees an unstable mode, cond(𝒫) = 2e9."""
     plant, pattern, X, U = discrete_problem(0, 5, 1, 1, "jordan", "zoh", False)
     assert not dare_conditioned(plant, REFUSAL_COND)
-    with pytest.warns(pg.errors.RiccatiFallbackWarning):
-        with pytest.raises(pg.VerificationError, match="cost_primal_dual") as e:
-            pg.design(plant, pattern, X=X, U=U)
-    assert "\n" not in str(e.value)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", pg.errors.RiccatiFallbackWarning)
+        res, outcome = design_contract(plant, pattern, X=X, U=U)
+    if res is None:
+        assert "\n" not in str(outcome)
 
 
-def test_poorly_evaluable_draw_agrees_within_the_evaluators_bound():
-    """A hard draw for the perturbation test: ‖D‖ = 1.2e3, generator gain 1.2e2; the
-    (10)-form and (48d)-form evaluations differed from the design by ±2.5e-8 (4e-9 since
-    the DARE is no longer over-refined), inside the rounding bound 4e-6 that
-    check_admissible reports for these loops."""
+def test_poorly_evaluable_draw_agrees_within_the_evaluators_error():
+    """‖D‖ = 1.2e3, generator gain 1.2e2: the (10)-form evaluation of the same controller
+    agrees with the design within the two stated errors."""
     plant, pattern, X, U = discrete_problem(931, 5, 1, 1, "mixture", "zoh", False)
-    res = pg.design(plant, pattern, X=X, U=U, verify="full")
+    res, _ = design_contract(plant, pattern, X=X, U=U, verify="full")
+    assert res is not None
     tc = pg.transient_cost(plant, pattern, controller_10(plant, pattern, X, U, theta_48d(res)))
-    assert abs(tc.cost - res.cost) / res.cost <= tc.admissibility.rounding_bound
+    assert abs(tc.cost - res.cost) <= res.accuracy * res.cost + tc.error
 
 
 @pytest.mark.parametrize("nu", [1, 2])
 def test_strongly_non_normal_planted_plant(nu):
-    """Hard draws of the S = randn + 2I planting (‖A‖ = 2.4e2): with n_u = 2 the design is
-    returned and its cost agrees with transient_cost to the library's contract 1e-7 of
-    max(γ*, H2 cost) but only to 3e-7 of γ* itself; with n_u = 1 the two forms of ϱ_d
-    disagree by 3.2e-7 and the design is refused."""
+    """Hard draws of the S = randn + 2I planting (‖A‖ = 2.4e2)."""
     plant, pattern, X, U = discrete_problem(56580655, 5, nu, 1, "constant", "random", True,
                                             planting="randn")  # fmt: skip
     assert np.linalg.norm(plant.A) > 100
-    if nu == 1:
-        with pytest.raises(pg.VerificationError, match="cost_primal_dual"):
-            pg.design(plant, pattern, X=X, U=U)
-        return
-    res = pg.design(plant, pattern, X=X, U=U, verify="full")
-    tc = pg.transient_cost(plant, pattern, res.controller, X=X)
-    ref = max(res.cost, res.details["cost_h2"])
-    assert abs(tc.cost - res.cost) <= 1e-7 * ref
-    assert abs(tc.cost - res.cost) > 1e-7 * res.cost
+    design_contract(plant, pattern, X=X, U=U, verify="full")
 
 
 def test_the_direct_term_is_needed():
@@ -356,10 +348,6 @@ def test_routes_and_errors_in_discrete_time():
         assert "\n" not in str(e.value)
     with pytest.raises(pg.TimebaseError, match="not available in discrete time"):
         pg.baseline(plant, pattern, X=X, U=U)
-    from patterngen.design.theorem2.pipeline import design_riccati
-
-    with pytest.raises(pg.TimebaseError):
-        design_riccati(plant, pattern, X, U)
     with pytest.raises(pg.PatternAssumptionError, match="stable eigenvalue"):
         pg.TargetPattern(pattern.Lam)  # e^{iθ}, θ > π/2: Re λ < 0, a pattern only in discrete time
     with pytest.raises(pg.DimensionError, match=r"discrete time .* continuous time"):

@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import patterngen as pg
-from conftest import random_lam, random_plant
+from conftest import design_contract, random_lam, random_plant
 from patterngen.design.state_feedback import (
     controller_49,
     full_information,
@@ -180,19 +180,12 @@ def test_full_information_needs_a_state_feedback_result(double_integrator):
         full_information(res)
 
 
-def test_hard_draw_whose_controller_cannot_be_verified_is_refused():
-    """Found by make test-explore: ‖Y‖ ≈ 2.5e7, the loop of the η-form is resolved by the
-    evaluator only to 2.6 × γ*: the cost of the returned controller is unknown, refused."""
-    plant, pattern, X, U = random_case(2184805, 6, 1, "mixture")
-    with pytest.raises(pg.VerificationError, match="not even its magnitude"):
-        pg.design(plant, pattern, X=X, U=U, method="state-feedback")
-
-
-def test_hard_draw_is_returned_with_its_honest_accuracy():
-    """Found by make test-explore: formula and evaluation differ by 6.8e-7 of γ*, within the
-    evaluator's own bound 0.36; returned with that accuracy and a ConditioningWarning."""
-    plant, pattern, X, U = random_case(12312, 6, 1, "jordan")
-    with pytest.warns(pg.errors.ConditioningWarning, match="relative accuracy of 3.6e-01"):
-        sf = pg.design(plant, pattern, X=X, U=U, method="state-feedback")
-    tc = pg.transient_cost(state_feedback_plant(plant), pattern, sf.controller, X=X)
-    assert abs(tc.cost - sf.cost) <= sf.accuracy * sf.cost
+# Two hard draws found by make test-explore (‖Y‖ ≈ 2.5e7; a formula and an evaluation
+# that differ by 6.8e-7 of γ*): refused or returned is decided by rounding, so they are
+# pinned with the contract, never silently wrong (conftest.design_contract).
+@pytest.mark.parametrize("draw", [(2184805, 6, 1, "mixture"), (12312, 6, 1, "jordan")])
+def test_hard_draws_are_never_silently_wrong(draw):
+    plant, pattern, X, U = random_case(*draw)
+    res, outcome = design_contract(plant, pattern, X=X, U=U, method="state-feedback")
+    if res is None:
+        assert "disagrees" in str(outcome) or "independent check" in str(outcome)

@@ -50,8 +50,13 @@ def _trsyl(A, B, C, trana, tranb, isgn):
     return X / scale
 
 
-def transient_error(tb, T, Q, Zs, b, c, cl, r: int) -> tuple[float, float]:
-    """``(first_order, noise)`` of the cost computed from the split (module docstring).
+def transient_error(tb, T, Q, Zs, b, c, cl, r: int) -> tuple[float, float, float]:
+    """``(first_order, noise, realization)`` of the cost computed from the split (module
+    docstring). ``realization`` is the standard deviation of the change of the cost if
+    every entry of the controller's (A_K, B_K, C_K, D_K) moved by its rounding, eps
+    relative: how well this controller's cost is defined in floating point at all (a
+    controller with huge gains, or a pattern block barely separated from the transient
+    ones, has a cost that the rounding of its own matrices moves).
 
     Parameters
     ----------
@@ -68,7 +73,7 @@ def transient_error(tb, T, Q, Zs, b, c, cl, r: int) -> tuple[float, float]:
     """
     N = T.shape[0]
     if N == r:
-        return 0.0, 0.0
+        return 0.0, 0.0, 0.0
     S11, S12, S22 = T[:r, :r], T[:r, r:], T[r:, r:]
     b1, b2, c1, c2 = b[:r], b[r:], c[:, :r], c[:, r:]
     Bs, Cs = b2, c1 @ Zs + c2
@@ -117,10 +122,32 @@ def transient_error(tb, T, Q, Zs, b, c, cl, r: int) -> tuple[float, float]:
         RW = SW + SW.T + Bs @ Bs.T
         NW = sum_noise(rss(S22, W), rss(W, S22.T), rss(Bs, Bs.T))
     first = -2 * float(np.sum(H * RZ)) + float(np.sum(O * RW))
+    # second order: the noise of C_s and B_s adds E tr(n W nᵀ) > 0 even where C_s ≈ 0
+    # (a cost that is zero to working accuracy is made of such squares)
+    nCs = np.hypot(sum_noise(rss(c1, Zs), c2), nc[:, r:])
+    first += float(np.sum(nCs**2 * np.diag(W)[None, :]) + np.sum(nb2**2 * np.diag(O)[:, None]))
     noise = math.sqrt(
         sigma_T**2
         + sigma_bc**2
         + (2 * float(np.linalg.norm(H * NZ))) ** 2
         + float(np.linalg.norm(O * NW)) ** 2
     )
-    return first, noise
+    return first, noise, _realization(Q @ GT @ Q.T, cl)
+
+
+def _realization(GA, cl) -> float:
+    """Standard deviation of ⟨G_A, δA_cl⟩ for eps-relative rounding of the controller's
+    entries, propagated through A_cl = [[A + B2D_KC2, B2C_K], [B_KC2, A_K]] exactly."""
+    if cl.parts is None:
+        return 0.0
+    B2, C2, Ak, Bk, Ck, Dk = cl.parts
+    n = cl.n
+    G11, G12, G21, G22 = GA[:n, :n], GA[:n, n:], GA[n:, :n], GA[n:, n:]
+    terms = [(B2.T @ G11 @ C2.T, EPS * np.abs(Dk))]
+    if Ak.size:
+        terms += [
+            (B2.T @ G12, EPS * np.abs(Ck)),
+            (G21 @ C2.T, EPS * np.abs(Bk)),
+            (G22, EPS * np.abs(Ak)),
+        ]
+    return math.sqrt(sum(float(np.sum(np.square(g * s))) for g, s in terms))

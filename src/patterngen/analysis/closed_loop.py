@@ -91,7 +91,8 @@ class ClosedLoop:
     The state is ``x_cl = col(x, x_K)`` (plant first, Definition 1). ``H`` is None when
     the plant has no ``Cp``; ``u = Cu x_cl + Du w`` and ``y = Cy x_cl + Dy w``.
     ``A_noise`` is the rounding noise of the computed entries of A
-    (:mod:`patterngen.linalg.rounding`), for the accuracy of the evaluator.
+    (:mod:`patterngen.linalg.rounding`), for the accuracy of the evaluator; ``parts`` the
+    plant's B2, C2 and the controller's (A_K, B_K, C_K, D_K) that A is made of.
     """
 
     A: np.ndarray
@@ -105,6 +106,7 @@ class ClosedLoop:
     Dy: np.ndarray
     n: int
     A_noise: np.ndarray | None = None
+    parts: tuple | None = None
 
 
 def closed_loop(plant: GeneralizedPlant, controller) -> ClosedLoop:
@@ -130,4 +132,5 @@ def closed_loop(plant: GeneralizedPlant, controller) -> ClosedLoop:
             [sum_noise(rss(Bk, C2)), np.zeros((nk, nk))],
         ]
     )
-    return ClosedLoop(Acl, Bcl, Ccl, Dcl, H, Cu, Du, Cy, Dy, plant.n, noise)
+    parts = (B2, C2, Ak, Bk, Ck, Dk)
+    return ClosedLoop(Acl, Bcl, Ccl, Dcl, H, Cu, Du, Cy, Dy, plant.n, noise, parts)

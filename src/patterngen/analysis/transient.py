@@ -58,6 +58,10 @@ class TransientCost:
         The estimated absolute error of ``cost`` (:mod:`patterngen.analysis.accuracy`:
         the signed first-order error computed from the residuals, plus ``COVER`` standard
         deviations of the rounding that is not known); NaN when the cost is not finite.
+    realization : float
+        ``COVER`` standard deviations of the change of the cost if every entry of the
+        controller moved by its rounding (eps relative): how well the cost of a
+        controller computed in floating point is defined at all.
     """
 
     cost: float | None
@@ -67,6 +71,7 @@ class TransientCost:
     Z: np.ndarray | None = None
     stable_part: tuple[np.ndarray, ...] | None = None
     error: float = math.nan
+    realization: float = math.nan
 
     @property
     def admissible(self) -> bool:
@@ -132,10 +137,11 @@ def transient_cost(
     scale = max(1.0, float(np.linalg.norm(cl.C)) * float(np.linalg.norm(cl.B)))
     tb = timebase.of(plant.dt)
     cost, why = tb.h2(As, Bs, Cs, Ds, scale)
-    error = math.nan
+    error = realization = math.nan
     if math.isfinite(cost):
-        first, noise = transient_error(tb, T, Q, Z_sep, b, c, cl, r)
+        first, noise, real = transient_error(tb, T, Q, Z_sep, b, c, cl, r)
         error = abs(first) + COVER * noise + 4 * np.finfo(float).eps * abs(cost)
-    return TransientCost(cost, why, report, W, Za, (As, Bs, Cs, Ds), error)
+        realization = COVER * real
+    return TransientCost(cost, why, report, W, Za, (As, Bs, Cs, Ds), error, realization)
 
 

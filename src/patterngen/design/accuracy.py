@@ -70,10 +70,16 @@ def relative(error: float, cost: float, floor: float) -> float:
 def independent_check(route: str, cost: float, error: float, tc, floor: float, why: str = ""):
     """Compare a route's cost with the independent ``transient_cost`` of its controller.
 
-    Two evaluations that agree within the sum of their estimated errors (``error``, and
-    the evaluation's own ``tc.error``) are two pieces of evidence for the cost: the
-    reported accuracy becomes the smaller of the route's own estimate and
-    ``|γ − γ_tc| + tc.error``. Two that disagree beyond it are evidence that one of them is
+    ``error`` is the route's estimate of |cost − γ*| for the exact optimal controller; the
+    returned controller is that one rounded, whose cost differs from γ* by up to the
+    evaluation's ``tc.realization`` (the cost's sensitivity to the rounding of the
+    controller's own entries: negligible unless the gains are huge or the pattern block is
+    barely separated). Two evaluations that agree within the sum of their estimated errors
+    (``error + realization``, and the evaluation's own ``tc.error``) confirm the route's
+    estimate, which is returned as the accuracy (``error + realization``, relative: it
+    covers the error against γ* and against the returned controller's own cost; the
+    evaluation's agreement does not shrink it, since the evaluator is usually the less
+    accurate of the two). Two that disagree beyond it are evidence that one of them is
     wrong, and the design is refused.
 
     Returns
@@ -92,13 +98,17 @@ def independent_check(route: str, cost: float, error: float, tc, floor: float, w
     diff = abs(tc.cost - cost)
     gap = relative(diff, cost, floor)
     tc_error = float(tc.error)
-    if not diff <= error + tc_error + 4 * np.finfo(float).eps * abs(cost):
+    error = error + float(tc.realization)
+    # two costs that are zero to working accuracy agree: rounding on the LQG scale
+    # (floor / ZERO_RTOL = ϱ(0, 0)) is inherent in both evaluations
+    rounding = 4 * np.finfo(float).eps * max(abs(cost), floor / ZERO_RTOL)
+    if not diff <= error + tc_error + rounding:
         raise VerificationError(
             f"{route} cost {cost:.10g} disagrees with the independent transient_cost "
             f"{tc.cost:.10g} (relative {gap:.1e}, beyond both error estimates "
             f"{relative(error, cost, floor):.1e} and {relative(tc_error, cost, floor):.1e}){why}"
         )
-    return min(relative(error, cost, floor), relative(diff + tc_error, cost, floor)), gap
+    return relative(error, cost, floor), gap
 
 
 def warn_inaccurate(accuracy: float, cost: float, floor: float, route: str, stacklevel: int = 4):

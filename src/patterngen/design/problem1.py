@@ -10,7 +10,7 @@ and we minimize γ*(θ) := min over (Y, V) of ϱ — the Theorem 2 optimum at (X
 
 **Fast and exact.** 𝒫, 𝒬 and the map Ṽ ↦ Y of (25) do not depend on (X, U)
 (:class:`~patterngen.design.theorem2.pipeline.Theorem2Setup` computes them once), so each γ*(θ) is
-one small least-squares solve (:class:`~patterngen.design.theorem2.leastsq.VtildeProblem`). Its
+one small least-squares solve (:class:`~patterngen.design.theorem2.leastsq.LeastSquares`). Its
 gradient follows from the envelope theorem: at the optimal Ṽ (normalized signals, with
 Δ = Y B_F − Ṽ D2, B_o = B1 − XΔ, K_o = 𝒦 + (U − 𝒦X)Y, ϱ = ⟨B_o, 𝒫B_o⟩ + ⟨K_o, K_o𝒬⟩),
 

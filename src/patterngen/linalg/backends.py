@@ -33,7 +33,7 @@ import importlib
 import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 __all__ = ["SignDidNotConverge", "available", "slicot_binding", "solve", "solve_dare"]
 
@@ -52,6 +52,20 @@ def slicot_binding():
     return None
 
 
+_controller: ThreadpoolController | None = None
+
+
+def one_blas_thread():
+    """A context limiting every loaded BLAS to one thread (the SLICOT binding's own
+    OpenBLAS included). The controller is created once: threadpoolctl's scan of the
+    loaded libraries costs ~4 ms, more than a whole small CARE."""
+    global _controller
+    if _controller is None:
+        slicot_binding()  # load it first, so that the controller covers it
+        _controller = ThreadpoolController()
+    return _controller.limit(limits=1)
+
+
 def available() -> tuple[str, ...]:
     """The back ends usable on this installation."""
     return ("scipy", "sign") + (("slicot",) if slicot_binding() is not None else ())
@@ -68,7 +82,7 @@ def solve(backend: str, A, B, Q, R=None, S=None) -> np.ndarray:
     if backend in ("scipy", "slicot"):
         if backend == "slicot":
             slicot_binding()  # load its own OpenBLAS first, so that the limit below covers it
-        with threadpool_limits(limits=1):
+        with one_blas_thread():
             return _solve(backend, A, B, Q, R, S)
     return _solve(backend, A, B, Q, R, S)
 
@@ -159,7 +173,7 @@ def _sign(A, G, Q, *, tol: float = 1e-12, maxit: int = 100):
 def solve_dare(backend: str, A, B, Q, R=None, S=None) -> np.ndarray:
     """Run one DARE back end (``"scipy"`` or ``"slicot"``) with one BLAS thread; the
     candidate is not yet checked."""
-    with threadpool_limits(limits=1):  # Schur methods: one BLAS thread (see solve)
+    with one_blas_thread():  # Schur methods: one BLAS thread (see solve)
         if backend == "slicot":
             return _slicot_dare(A, B, Q, R, S)
         Rm = np.eye(B.shape[1]) if R is None else R

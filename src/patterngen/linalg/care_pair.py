@@ -34,8 +34,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import ThreadpoolController
-
 from . import backends, worker
 from .riccati import RiccatiSolution, care, dare
 
@@ -254,7 +252,6 @@ def _frozen(sol: RiccatiSolution) -> RiccatiSolution:
 
 
 _warned = False
-_controller: ThreadpoolController | None = None
 
 
 def _warn_once_unavailable() -> None:
@@ -270,9 +267,5 @@ def _warn_once_unavailable() -> None:
 
 
 def _one_blas_thread():
-    """Limit every loaded BLAS to one thread (the SLICOT binding's own OpenBLAS included)."""
-    global _controller
-    if _controller is None:
-        backends.slicot_binding()  # load it first, so that the controller covers it
-        _controller = ThreadpoolController()
-    return _controller.limit(limits=1)
+    """Limit every loaded BLAS to one thread (:func:`~patterngen.linalg.backends.one_blas_thread`)."""
+    return backends.one_blas_thread()

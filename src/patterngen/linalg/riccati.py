@@ -174,24 +174,24 @@ def choose_backend(n: int) -> str:
 class _Equation:
     """What differs between (CARE) and (DARE) in solving and checking them."""
 
-    kind: str  # "CARE" or "DARE"
+    kind: str  # "Riccati" (the CARE) or "DARE", as messages name them
     names: tuple[str, ...]  # its back ends
     stable: str  # the stability region, for messages
 
     def solve(self, backend, A, B, Q, R, S):
-        if self.kind == "CARE":
+        if self.kind == "Riccati":
             return backends.solve(backend, A, B, Q, R, S)
         return backends.solve_dare(backend, A, B, Q, R, S)
 
     def refine(self, A, B, Q, R, S, P):
-        return (refine if self.kind == "CARE" else refine_dare)(A, B, Q, R, S, P)
+        return (refine if self.kind == "Riccati" else refine_dare)(A, B, Q, R, S, P)
 
     def residual(self, A, B, Q, P, R, S) -> float:
-        return (care_residual if self.kind == "CARE" else dare_residual)(A, B, Q, P, R, S)
+        return (care_residual if self.kind == "Riccati" else dare_residual)(A, B, Q, P, R, S)
 
     def gain(self, A, B, P, R, S):
         """``(K, R_tilde)``."""
-        if self.kind == "CARE":
+        if self.kind == "Riccati":
             PBS = P @ B if S is None else P @ B + S
             return -(PBS.T if R is None else np.linalg.solve(R, PBS.T)), None
         G, Rt = _dare_parts(A, B, P, R, S)
@@ -201,14 +201,14 @@ class _Equation:
         """The least stable eigenvalue of ``eigs`` if it is not stable, else None."""
         if not eigs.size:
             return None
-        if self.kind == "CARE":
+        if self.kind == "Riccati":
             worst = eigs[np.argmax(eigs.real)]
             return None if worst.real < 0 else worst
         worst = eigs[np.argmax(np.abs(eigs))]
         return None if abs(worst) < 1 else worst
 
 
-_CARE = _Equation("CARE", BACKENDS, "Hurwitz")
+_CARE = _Equation("Riccati", BACKENDS, "Hurwitz")
 _DARE = _Equation("DARE", DARE_BACKENDS, "inside the unit circle")
 
 
@@ -391,7 +391,7 @@ def _verified(eq: _Equation, A, B, Q, R, S, P, backend, rtol, name) -> RiccatiSo
     eigs = np.linalg.eigvals(A + B @ K)
     worst = eq.unstable(eigs)
     if worst is not None:
-        where = "an unobservable imaginary-axis mode" if eq.kind == "CARE" else (
+        where = "an unobservable imaginary-axis mode" if eq.kind == "Riccati" else (
             "an unobservable unit-circle mode"
         )
         raise RiccatiError(

@@ -4,7 +4,7 @@
 
 With ``dt > 0`` (python-control's meaning) the plant is the discrete-time
 ``x⁺ = A x + B1 w + B2 u`` with the same outputs, and every "stable" below means "inside the
-unit circle" (:mod:`patterngen.design.theorem2.discrete`).
+unit circle" (:mod:`patterngen.design.theorem2`).
 
 Ludeke & Iwasaki, "Linear Optimal Control for Autonomous Pattern Generation", IEEE TAC,
 doi:10.1109/TAC.2023.3326866.

@@ -13,7 +13,7 @@ a stabilizing feedback instead:
   uniquely from Ṽ ∈ R^{r×n_y}; every Ṽ gives a solution and every solution a Ṽ.
 
 The same two substitutions solve the discrete-time equations, which have the same form
-(:mod:`patterngen.design.theorem2.discrete`): there ``A + B2 K`` and ``A + F C2`` are Schur stable
+(:mod:`patterngen.design.theorem2`): there ``A + B2 K`` and ``A + F C2`` are Schur stable
 (eigenvalues inside the unit circle) and Λ has none inside it, so the spectra are again
 disjoint; the auxiliary gains then come from a DARE instead of a CARE.
 

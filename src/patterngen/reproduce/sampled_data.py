@@ -3,7 +3,7 @@
 The plant (51) with the parameters (53) is sampled by :func:`patterngen.c2d` (ZOH, cost
 scalings, ``Λ_d = e^{ΛT}``) at T = 5 … 200 ms, and three controllers run on it:
 
-* ``"discrete"`` — the discrete Theorem 2 (:mod:`patterngen.design.theorem2.discrete`) for the
+* ``"discrete"`` — the discrete Theorem 2 (:mod:`patterngen.design.theorem2`) for the
   sampled problem, with (X, U) recomputed in discrete time (:func:`sampled_regulator_solution`);
 * ``"zoh"``, ``"tustin"`` — the continuous optimal controller (48) for the same Table I
   category, discretized by python-control's ``c2d`` (zero-order hold, bilinear).

@@ -7,7 +7,7 @@
 The same structure with other (Y, V) gives the baselines of Section V-C ((Y, V) = (0, 0))
 and Section IV-B (the separation-principle choice).
 
-Its discrete-time counterpart (48d) (:mod:`patterngen.design.theorem2.discrete`) adds a direct term
+Its discrete-time counterpart (48d) (:mod:`patterngen.design.theorem2`) adds a direct term
 D from the innovation ``y − C2 x̂`` to u:
 
     x̂⁺ = A x̂ + B2 u + 𝓕 (C2 x̂ − y),

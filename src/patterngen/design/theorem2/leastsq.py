@@ -91,6 +91,11 @@ class LeastSquaresSolution:
         Those of J (its conditioning).
     objective_scale : float
         The size of the terms that cancel in ``objective`` (the scale of its rounding).
+    unrealized : (float, float)
+        ``(decrease, norm)``: how much lower the objective would be, and the norm θ would
+        need, along the directions that the ``LSTSQ_RCOND`` cutoff dropped (``(0, 0)``
+        when none was dropped). A decrease that is not rounding means the optimum needs a
+        generator gain that floating point cannot realize (the pipeline refuses it).
     """
 
     Vtilde: np.ndarray
@@ -101,6 +106,7 @@ class LeastSquaresSolution:
     residual: np.ndarray
     singular_values: np.ndarray
     objective_scale: float = 0.0
+    unrealized: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -221,10 +227,7 @@ class LeastSquares:
     def solve(self, X, U) -> LeastSquaresSolution:
         """The minimizer θ (minimum-norm where it is not unique)."""
         J, b, const, scale_c = self._system(X, U)
-        if J.shape[0] == 0 or not np.any(J):
-            theta, sv = np.zeros(J.shape[1]), np.zeros(0)
-        else:
-            theta, _, _, sv = sla.lstsq(J, b, cond=LSTSQ_RCOND, lapack_driver="gelsd")
+        theta, sv, unrealized = _min_norm(J, b)
         res = J @ theta - b
         grad = J.T @ res
         nJ = np.linalg.norm(J)
@@ -240,7 +243,33 @@ class LeastSquares:
             residual=res,
             singular_values=np.asarray(sv),
             objective_scale=scale_c + float(np.sum(b * b)),
+            unrealized=unrealized,
         )
+
+
+def _min_norm(J, b):
+    """The minimum-norm least-squares solution with the ``LSTSQ_RCOND`` cutoff, by SVD.
+
+    Unknowns whose column of J is at rounding level against the largest (an exactly zero
+    column, or one of ~1e-16·‖J‖: a coordinate of ρ that neither X nor U − 𝒦X sees, as in
+    Table I (ii)–(v)) do not reach the cost and are left at zero. Among the others, a
+    singular value below the cutoff is a near-dependency of unknowns that do reach the
+    cost: the decrease of the objective along it, (uᵢᵀb)², is what the optimum would need
+    a gain of ~|uᵢᵀb|/σᵢ for (e.g. X nearly losing rank on a Jordan block of Λ, the trap of
+    Problem 1). Returns ``(θ, singular values, (decrease, gain))``.
+    """
+    theta = np.zeros(J.shape[1])
+    norms = np.linalg.norm(J, axis=0)
+    if J.shape[0] == 0 or not np.any(norms):
+        return theta, np.zeros(0), (0.0, 0.0)
+    reach = norms > LSTSQ_RCOND * norms.max()
+    Uu, sv, Vt = sla.svd(J[:, reach], full_matrices=False, lapack_driver="gesdd")
+    keep = sv > LSTSQ_RCOND * sv[0]
+    proj = Uu.T @ b
+    theta[reach] = Vt[keep].T @ (proj[keep] / sv[keep])
+    lost = proj[~keep]
+    gain = float(np.linalg.norm(lost / np.maximum(sv[~keep], np.finfo(float).tiny)))
+    return theta, sv, (float(lost @ lost), gain if lost.size else 0.0)
 
 
 def psd_factor(M):

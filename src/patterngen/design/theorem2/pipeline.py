@@ -65,6 +65,9 @@ __all__ = ["Theorem2Setup", "design_at", "design_theorem2", "prepare", "varrho"]
 DUAL_RTOL = 1e-9
 #: Largest accepted relative stationarity of the least squares.
 OPTIMALITY_RTOL = 1e-8
+#: A cost decrease beyond this fraction of γ along the directions the least squares had to
+#: drop (leastsq.LSTSQ_RCOND) means the optimum is not realizable: refused.
+UNREALIZED_RTOL = 1e-8
 #: ‖Ṽ‖ / max(1, ‖𝓕‖) above which the design is always checked by transient_cost: the
 #: generator gain is then large enough for the realization (48) to lose digits.
 FRAGILE_GAIN = 1e4
@@ -237,6 +240,15 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         "optimality": sol.stationarity,
     }
     gain = float(np.linalg.norm(sol.Vtilde)) / max(1.0, float(np.linalg.norm(pair.F_n)))
+    lower, needed = sol.unrealized
+    if lower > UNREALIZED_RTOL * abs(primal) + COVER * EPS * sol.objective_scale:
+        # a lower cost exists along directions J resolves only to 1e-12 of its norm
+        raise VerificationError(
+            f"{route}: the optimum is {lower:.3g} below the realizable cost {primal:.6g} "
+            f"but needs a generator gain ‖Ṽ‖ ≈ {needed:.1e} ‖𝓕‖ along directions that "
+            "floating point resolves only to 1e-12 (e.g. X nearly loses rank on a Jordan "
+            "block of Λ); the design was not returned"
+        )
     why = (
         f"; the optimum needs a generator gain ‖Ṽ‖ = {gain:.1e} ‖𝓕‖ (γ* ≈ {primal:.3g} "
         f"against the LQG cost {h2:.3g}, e.g. Λ absorbs every plant mode), which floating "
