@@ -29,6 +29,7 @@ from .errors import (
     TimebaseError,
     VerificationError,
 )
+from .io import export_c
 from .parallel import RobustnessResult, SweepResult, robustness, sweep
 from .pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
 from .plant import AssumptionReport, GeneralizedPlant
@@ -76,6 +77,7 @@ __all__ = [
     "design",
     "dual_regulator_residual",
     "errors",
+    "export_c",
     "jordan",
     "oscillation",
     "ramp",

@@ -1,7 +1,8 @@
 """The ``patterngen`` command line; with ``cli_*`` the only modules that read files or print.
 
     patterngen design SPEC [--method riccati|lmi|state-feedback] [--verify structure|full] [--json]
-                      [--save K.json|K.mat|K.npz]
+                      [--save K.json|K.mat|K.npz | --save DIR/NAME.c [--c-type double|float]
+                       [--generator linear|hopf --amplitude A --mu MU]]
                       (a SPEC with "dt": T > 0 is designed in discrete time)
     patterngen design SPEC --baseline regulator|separation [--json] [--save FILE]
     patterngen cost SPEC --controller K.json|K.mat|K.npz [--json]
@@ -35,6 +36,7 @@ import numpy as np
 from . import __version__
 from .analysis import transient_cost
 from .cli_demo import add_demo_parser
+from .cli_export import add_export_options, c_export_requested, require_sampled, write_c
 from .cli_output import UsageError, write_atomic
 from .cli_simulate import add_simulate_parser
 from .cli_sweep import add_sweep_parser
@@ -168,14 +170,19 @@ def _cmd_design(args) -> int:
             f"--baseline {args.baseline} cannot be combined with --method {args.method}: "
             "a baseline is a fixed (non-optimal) controller of the form (48)"
         )
-    fmt = None if args.save is None else format_of(args.save, "--save")  # before any work
+    c_export = c_export_requested(args)  # --save DIR/NAME.c: options and NAME, before any work
+    fmt = None if args.save is None or c_export else format_of(args.save, "--save")
     spec = load_spec(args.spec)
     plant, pattern, X, U = spec.plant, spec.pattern, spec.X, spec.U
+    if c_export:
+        require_sampled(plant)  # a continuous spec is refused before it is designed
     if args.baseline is not None:
         res = baseline(plant, pattern, X=X, U=U, kind=args.baseline, verify=args.verify)
     else:
         res = design(plant, pattern, X=X, U=U, method=args.method, verify=args.verify, xu=args.xu)
-    if fmt is not None:
+    if c_export:
+        written = write_c(args, res, spec)
+    elif fmt is not None:
         try:
             write_atomic(Path(args.save), design_to_bytes(res, fmt))
         except OSError as e:
@@ -184,7 +191,9 @@ def _cmd_design(args) -> int:
         print(json.dumps(result_to_json(res)))
     else:
         print(res.summary())
-    if fmt is not None:
+    if c_export:
+        print(f"wrote {written.header} and {written.source} (C99)", file=sys.stderr)
+    elif fmt is not None:
         print(f"wrote {args.save} ({fmt})", file=sys.stderr)
     return 0
 
@@ -259,8 +268,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--save",
         metavar="FILE",
         help="also write the design to FILE: .json (the controller object of --json), .mat "
-        "(MATLAB: A, B, C, D, X, U, Y, V, K, F, Lam, cost, names) or .npz (the same arrays)",
+        "(MATLAB: A, B, C, D, X, U, Y, V, K, F, Lam, cost, names), .npz (the same arrays) or "
+        ".c (DIR/NAME.c and DIR/NAME.h: the sampled-data controller as C99, for a SPEC with dt)",
     )
+    add_export_options(d)
     d.set_defaults(func=_cmd_design)
     c = sub.add_parser("cost", help="transient cost of a given controller")
     c.add_argument("spec")

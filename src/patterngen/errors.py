@@ -20,6 +20,7 @@ __all__ = [
     "ConditioningWarning",
     "DetectabilityError",
     "DimensionError",
+    "ExportError",
     "GeneratorError",
     "MissingDependencyError",
     "NonFiniteError",
@@ -146,6 +147,12 @@ class SimulationError(PatterngenError, ValueError):
 
 class GeneratorError(PatterngenError, ValueError):
     """A nonlinear pattern generator (54) is malformed or does not fit its controller."""
+
+
+class ExportError(PatterngenError, ValueError):
+    """A design cannot be exported as C code: a continuous design (give ``dt``), a route
+    other than the discrete Theorem 2, a name that is not a C identifier, or generator
+    parameters outside their stability region (:func:`patterngen.export_c`)."""
 
 
 class RiccatiError(PatterngenError, LinAlgError):

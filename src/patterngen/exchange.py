@@ -234,6 +234,8 @@ def spec_mapping_from_mat(data: bytes, source: str = "SPEC") -> dict:
     for k, v in raw.items():
         if k == "pattern":
             out[k] = _pattern_from_struct(v, f"{source}: pattern")
+        elif k in ("y_names", "u_names") and np.asarray(v).dtype.kind in "UO":
+            out[k] = _cellstr(v)  # a cell array of names (or a char matrix, one per row)
         else:
             out[k] = _numeric(v, f"{source}: variable {k!r}")
     return out

@@ -15,9 +15,10 @@ and the pattern as ``Lam`` (with ``Pi`` optional) or by name, ``pattern = {kind 
 meaning: a sampling period > 0, or ``true``) makes the plant and the pattern
 discrete-time; it is 0 (continuous) when absent. ``Lam`` is then the discrete Λ itself; a
 named pattern is the continuous one sampled, Λ_d = e^{ΛT} (as :func:`patterngen.c2d`
-does), which needs a numeric ``dt``. Reading files is the command line's job; this
-module turns the mapping it read into validated objects, and every problem into one-line
-errors.
+does), which needs a numeric ``dt``. The optional ``y_names`` and ``u_names`` (lists of
+n_y and n_u strings) name the measurements and inputs, e.g. in an exported C header.
+Reading files is the command line's job; this module turns the mapping it read into
+validated objects, and every problem into one-line errors.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ GENERALIZED_KEYS = ("A", "B1", "B2", "C1", "D1", "C2", "D2")
 LQG_REQUIRED = ("A", "B", "C", "Q", "R", "QN", "RN")
 LQG_KEYS = (*LQG_REQUIRED, "N", "G", "NN")
 #: Keys shared by both forms.
-COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U", "pattern", "dt")
+COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U", "pattern", "dt", "y_names", "u_names")
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +60,8 @@ class Spec:
         ``"generalized"`` or ``"lqg"``: how the spec gave the plant.
     source : str
         Where the spec came from, for messages.
+    y_names, u_names : tuple of str or None
+        The names of the measurements y[k] and inputs u[l], when the spec gives them.
     """
 
     plant: GeneralizedPlant
@@ -67,6 +70,8 @@ class Spec:
     U: np.ndarray | None
     form: str
     source: str = "SPEC"
+    y_names: tuple[str, ...] | None = None
+    u_names: tuple[str, ...] | None = None
 
 
 def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
@@ -142,7 +147,25 @@ def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
         )
     else:
         plant = GeneralizedPlant(**{k: data[k] for k in GENERALIZED_KEYS}, **extra)
-    return Spec(plant, pattern, data.get("X"), data.get("U"), form, source)
+    names = {
+        key: _names(data.get(key), count, f"{source}: {key}")
+        for key, count in (("y_names", plant.n_y), ("u_names", plant.n_u))
+    }
+    return Spec(plant, pattern, data.get("X"), data.get("U"), form, source, **names)
+
+
+def _names(value, count: int, where: str) -> tuple[str, ...] | None:
+    """A list of ``count`` strings (or None when absent), else a one-line DimensionError."""
+    if value is None:
+        return None
+    if isinstance(value, str) or not isinstance(value, list | tuple):
+        raise DimensionError(f"{where} should be a list of {count} strings, got {value!r}")
+    bad = [v for v in value if not isinstance(v, str)]
+    if bad:
+        raise DimensionError(f"{where} should hold strings, got {bad[0]!r}")
+    if len(value) != count:
+        raise DimensionError(f"{where} has {len(value)} names, the plant has {count} signals")
+    return tuple(value)
 
 
 def _named_pattern(block, dt, source: str) -> TargetPattern:
