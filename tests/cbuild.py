@@ -158,8 +158,6 @@ def recursion(A, B, C, D, Y, *, states=False):
     return (np.array(U), np.array(X)) if states else np.array(U)
 
 
-
-
 def _propagate(A: np.ndarray, local: np.ndarray) -> np.ndarray:
     """``E_k = Σ_{j<k} |A^{k−1−j}| δ_j`` (entrywise): the first-order bound on the state
     error at step k of ``e⁺ = A e + δ`` when every step j adds an error ``|δ_j| ≤ local[j]``."""
@@ -225,8 +223,7 @@ def hopf_loop_bound(plant, K, hopf, x, x_K, w0) -> np.ndarray:
     Hopf correction included); they propagate through the loop's Jacobian along the run,
     ``e_{k+1} = J_k e_k + δ_k``, ``J_k = A_cl + E (g_k L − 2h L ξ_k ξ_kᵀ) Eᵀ`` per block.
     """
-    A, B1, B2, C2, D2 = (np.asarray(getattr(plant, k), dtype=float)
-                         for k in ("A", "B1", "B2", "C2", "D2"))  # fmt: skip
+    A, B2, C2, D2 = (np.asarray(getattr(plant, k), dtype=float) for k in ("A", "B2", "C2", "D2"))
     Ak, Bk, Ck, Dk = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
     N, n, nk = x.shape[0], plant.n, Ak.shape[0]
     eps, m = np.finfo(float).eps, nk + plant.n_y + 3

@@ -99,7 +99,8 @@ def test_gallery_has_the_required_examples_each_with_a_figure():
     examples = sorted((ROOT / "examples").glob("plot_*.py"))
     names = {p.stem for p in examples}
     required = {"plot_own_plant", "plot_problem1", "plot_cart_pendulum", "plot_hopf_generator",
-                "plot_formation", "plot_sweep", "plot_robustness", "plot_sampled_data"}  # fmt: skip
+                "plot_formation", "plot_sweep", "plot_robustness", "plot_sampled_data",
+                "plot_firmware"}  # fmt: skip
     assert required <= names
     for p in examples:
         src = p.read_text(encoding="utf-8")

@@ -101,7 +101,7 @@ def oscillator():
 @COMPILES
 @given(designs, st.booleans())
 def test_random_designs_compile_and_reproduce_the_recursion(problem, direct):
-    seed, n, nu, ny, kind, T = problem
+    seed, ny = problem[0], problem[3]
     res = sampled_design(*problem)
     K = res.controller
     D = K.D if direct else np.zeros_like(K.D)
@@ -158,7 +158,7 @@ def test_the_c_step_in_closed_loop_equals_the_python_simulation(problem):
     with tempfile.TemporaryDirectory() as tmp:
         out = pg.export_c(res, Path(tmp) / "loop.c")
         step = CStep(build_shared(Path(tmp), "loop"), "loop", **out.sizes)
-        x_c, u_c = closed_loop(plant, step.step, steps, w0)
+        _, u_c = closed_loop(plant, step.step, steps, w0)
     sim = simulate_linear(plant, K, np.arange(steps) * plant.dt, impulses=[(0.0, w0)])
     # the two loops round differently; their difference is bounded by rounding theory
     # (first order, tests/cbuild.py: typically 1e-3 of the bound, 1e-16..1e-9 relative)
@@ -304,7 +304,7 @@ def test_other_unsupported_inputs_are_refused(tmp_path, oscillator):
         with pytest.raises(ExportError, match=re.escape(match)) as e:
             pg.export_c(obj, tmp_path / "k.c", **kw)
         assert "\n" not in str(e.value)
-    with pytest.raises(ExportError, match="end in .c"):
+    with pytest.raises(ExportError, match=r"end in \.c"):
         pg.export_c(oscillator, tmp_path / "k.h")
     assert list(tmp_path.iterdir()) == []
 

@@ -19,8 +19,15 @@ import numpy as np
 import pytest
 
 import patterngen as pg
-from cbuild import CStep, build_shared, closed_loop, compile_driver, hopf_loop_bound, needs_cc
-from cbuild import run_driver
+from cbuild import (
+    CStep,
+    build_shared,
+    closed_loop,
+    compile_driver,
+    hopf_loop_bound,
+    needs_cc,
+    run_driver,
+)
 from patterngen.errors import ExportError
 from patterngen.examples import double_integrator
 from patterngen.io import simulate_hopf_discrete
@@ -130,7 +137,7 @@ def test_the_hopf_step_in_closed_loop_regulates_the_amplitude(tmp_path, two_osci
     step = CStep(build_shared(tmp_path, "hl"), "hl", **out.sizes)
     w0 = np.ones(res.plant.n_w)
     steps = 3000
-    x_c, u_c = closed_loop(res.plant, step.step, steps, w0)
+    _, u_c = closed_loop(res.plant, step.step, steps, w0)
     sim = simulate_hopf_discrete(res, amplitude=[0.4, 0.2], mu=[3.0, 10.0], steps=steps, w0=w0)
     first = 400  # the bound's cost grows with the square of the horizon
     bound = hopf_loop_bound(res.plant, res.controller, out.hopf, sim.x[:first],

@@ -75,10 +75,11 @@ def pattern_modes(Lam, dt: float) -> list[str]:
             kind = (f"oscillation, {angle:.6g} rad/sample = {angle / dt:.6g} rad/s "
                     f"({angle / dt / (2 * math.pi):.6g} Hz), period {2 * math.pi / angle:.6g} "
                     "samples")  # fmt: skip
-        if chain > 1:
-            kind += f" times a polynomial of degree {chain - 1} in k" + (
-                " (a ramp)" if chain == 2 and angle <= tol else ""
-            )
+        if chain > 1 and angle <= tol:
+            kind = f"polynomial of degree {chain - 1} in k" + (" (constant + ramp)" if chain == 2
+                                                             else "")  # fmt: skip
+        elif chain > 1:
+            kind += f", times a polynomial of degree {chain - 1} in k"
         if abs(modulus - 1.0) > tol:
             kind += f", growing by {modulus:.9g} per sample"
         lines.append(f"{head}: {kind}")
