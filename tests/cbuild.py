@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -250,3 +251,9 @@ def hopf_loop_bound(plant, K, hopf, x, x_K, w0) -> np.ndarray:
         Phi = np.concatenate([J[k] @ Phi, np.eye(n + nk)[None]])  # Φ(k+1, j+1) = J_k Φ(k, j+1)
     Cu = np.hstack([np.abs(Dk) @ np.abs(C2), np.abs(Ck)])
     return 2 * m * eps * au + E @ Cu.T
+
+
+def flat(header: str) -> str:
+    """The text of a generated header with the comment's `` * `` prefixes and line breaks
+    (comments are wrapped at 96 columns) collapsed to single spaces, for searching."""
+    return " ".join(" ".join(re.sub(r"^ \* ?", "", line) for line in header.splitlines()).split())

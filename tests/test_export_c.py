@@ -37,6 +37,7 @@ from cbuild import (
     build_shared,
     closed_loop,
     compile_driver,
+    flat,
     loop_bound,
     needs_cc,
     recursion,
@@ -225,7 +226,7 @@ def test_float_export_is_within_its_stated_error(problem):
             return
         err = out.float_error
         head = out.header.read_text()
-        assert f"{err.relative:.2e}" in head and f"over {err.steps} samples" in head
+        assert f"{err.relative:.2e}" in head and f"over {err.steps} samples" in flat(head)
         assert "float x[FLT_NX]" in head and "f," in out.source.read_text()
         compile_driver(Path(tmp), "flt", "float")  # warning-free with the sanitizers too
         step = CStep(build_shared(Path(tmp), "flt"), "flt", **out.sizes, c_type="float")
@@ -237,7 +238,6 @@ def test_float_export_is_within_its_stated_error(problem):
     # (summation order): its error is of the stated size, not 10 times it.
     tol = 10 * err.relative + 10 * float(np.finfo(np.float32).eps)
     assert relative(u_c, sim.u) <= tol
-    assert err.relative < 1e-2
 
 
 # (d) ----------------------------------------------------------------------------------
@@ -313,6 +313,7 @@ def test_the_header_says_what_the_code_is(tmp_path, oscillator):
     res = oscillator
     out = pg.export_c(res, tmp_path / "osc.c", names={"y": ["cart position [m]"]})
     head = out.header.read_text()
+    text_of = flat(head)
     for text in (
         f"patterngen {pg.__version__}",
         "(48d)",
@@ -337,7 +338,7 @@ def test_the_header_says_what_the_code_is(tmp_path, oscillator):
         "void osc_step(osc_state *s, const double y[OSC_NY], double u[OSC_NU]);",
         f"Constant time per step: {out.flops[0]} multiplications",
     ):
-        assert text in head, text
+        assert text in head or " ".join(text.split()) in text_of, text
     src = out.source.read_text()
     assert "malloc" not in src and "#include <" not in src and "#include <" not in head
     assert len(re.findall(r"^static const double osc_[ABCD]\[", src, flags=re.M)) == 4
@@ -355,3 +356,12 @@ def test_the_files_are_written_atomically_and_only_those(tmp_path, oscillator):
     with pytest.raises(OSError, match="cannot write the C files"):
         pg.export_c(oscillator, tmp_path / "missing" / "ctl.c")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ctl.c", "ctl.h", "other.txt"]
+
+
+def test_a_large_float_error_warns(tmp_path, oscillator, monkeypatch):
+    import patterngen.io.ccode as ccode
+
+    monkeypatch.setattr(ccode, "FLOAT_WARN", 0.0)  # the oscillator loses ~1e-6: warn at any
+    with pytest.warns(pg.errors.ConditioningWarning, match="single precision u differs"):
+        out = pg.export_c(oscillator, tmp_path / "w.c", c_type="float")
+    assert out.float_error.relative > 0

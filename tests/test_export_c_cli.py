@@ -18,7 +18,7 @@ import pytest
 import scipy.io
 
 import patterngen as pg
-from cbuild import compile_driver, needs_cc, recursion, recursion_bound, run_driver
+from cbuild import compile_driver, flat, needs_cc, recursion, recursion_bound, run_driver
 from discrete_problems import discrete_problem
 from patterngen.cli import load_spec, main
 from patterngen.systems.chain import oscillator_chain
@@ -84,10 +84,10 @@ def test_design_save_c_reproduces_the_json_controller(tmp_path, capsys, case):
     assert code == 0, err
     assert "wrote" in err and "ctrl.h" in err and "ctrl.c" in err
     check_against_json(tmp_path, out, "ctrl")
-    head = (tmp_path / "ctrl.h").read_text()
+    head = flat((tmp_path / "ctrl.h").read_text())
     assert f"patterngen {pg.__version__}" in head and "#define CTRL_NX" in head
     if case == "chain":
-        assert "y[1]  <- x3 [m]" in head and "u[0]  -> F1 [N]" in head
+        assert "y[1] <- x3 [m]" in head and "u[0] -> F1 [N]" in head
 
 
 @needs_cc
@@ -114,8 +114,8 @@ phases = [0.0]
     code, out, err = run(capsys, "design", path, "--save", tmp_path / "arm.c", "--json")
     assert code == 0, err
     check_against_json(tmp_path, out, "arm")
-    head = (tmp_path / "arm.h").read_text()
-    assert "y[0]  <- angle" in head and "u[0]  -> torque" in head
+    head = flat((tmp_path / "arm.h").read_text())
+    assert "y[0] <- angle" in head and "u[0] -> torque" in head
     assert "0.04 rad/sample = 2 rad/s" in head
 
 
@@ -139,7 +139,7 @@ def test_float_and_hopf_from_the_command_line(tmp_path, capsys):
     path = write(tmp_path, "spec.json", chain_spec(T=0.1))
     code, _, err = run(capsys, "design", path, "--save", tmp_path / "f.c", "--c-type", "float")
     assert code == 0, err
-    head = (tmp_path / "f.h").read_text()
+    head = flat((tmp_path / "f.h").read_text())
     assert "Measured error against double" in head and "float x[F_NX]" in head
     compile_driver(tmp_path, "f", "float")
     code, _, err = run(capsys, "design", path, "--save", tmp_path / "h.c", "--generator",

@@ -24,6 +24,7 @@ from cbuild import (
     build_shared,
     closed_loop,
     compile_driver,
+    flat,
     hopf_loop_bound,
     needs_cc,
     run_driver,
@@ -115,7 +116,7 @@ def test_the_compiled_hopf_step_equals_its_python_twin(tmp_path, two_oscillators
                       amplitude=[0.4, 0.2], mu=[3.0, 10.0], c_type=c_type)  # fmt: skip
     src = out.source.read_text()
     assert "#define HOPF_NHOPF 2" in src and "hopf_hopf_xi[2] = {8, 10}" in src
-    assert "mu*T*a^2 = 0.048 in (0, 1)" in out.header.read_text()
+    assert "mu*T*a^2 = 0.048 in (0, 1)" in flat(out.header.read_text())
     Y = 0.1 * np.random.default_rng(5).standard_normal((80, 2))
     u_c = run_driver(compile_driver(tmp_path, "hopf", c_type), Y)
     dtype = np.float32 if c_type == "float" else np.float64

@@ -17,13 +17,14 @@ from __future__ import annotations
 import os
 import re
 import tempfile
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ...errors import ExportError
+from ...errors import ConditioningWarning, ExportError
 from .describe import flop_count, header_comment
 from .hopf import DiscreteHopf, HopfSimulation, discrete_hopf, simulate_hopf_discrete
 from .linear import FloatError, Realization, controller_recursion, float_error, realization
@@ -46,6 +47,8 @@ __all__ = [
 C_TYPES = ("double", "float")
 #: The pattern generator: (48d)'s linear Λ, or the discrete Andronov–Hopf blocks.
 GENERATORS = ("linear", "hopf")
+#: A float export whose measured relative error exceeds this warns (ConditioningWarning).
+FLOAT_WARN = 1e-2
 #: Keywords of C99, C11 and C23: refused as NAME.
 C_KEYWORDS = frozenset(
     "auto break case char const continue default do double else enum extern float for goto "
@@ -167,12 +170,14 @@ def export_c(
     >>> from patterngen.examples import double_integrator
     >>> plant, pattern, X, U = double_integrator()
     >>> res = pg.design(*pg.c2d(plant, pattern, 0.05))
-    >>> out = pathlib.Path(tempfile.mkdtemp()) / "ctrl.c"
-    >>> exp = pg.export_c(res, out)
-    >>> exp.header.name, exp.sizes
-    ('ctrl.h', {'nx': 3, 'ny': 1, 'nu': 1})
-    >>> "void ctrl_step(ctrl_state *s, const double y[CTRL_NY], double u[CTRL_NU]);" in \
-exp.header.read_text()
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     exp = pg.export_c(res, pathlib.Path(tmp) / "ctrl.c")
+    ...     header = exp.header.read_text()
+    >>> exp.header.name, exp.sizes, exp.flops
+    ('ctrl.h', {'nx': 3, 'ny': 1, 'nu': 1}, (16, 20))
+    >>> print(header.split("#define CTRL_NX")[1].splitlines()[0])
+     3 /* controller order */
+    >>> "void ctrl_step(ctrl_state *s, const double y[CTRL_NY], double u[CTRL_NU]);" in header
     True
     """
     path = Path(path)
@@ -228,6 +233,14 @@ def _render(real, name, header_file, c_type, hopf, names):
     zero = {k: not np.any(M) for k, M in mats.items()}
     flops = flop_count(real.sizes, zero, 0 if hopf is None else len(hopf.xi))
     ferr = float_error(real, hopf) if c_type == "float" else None
+    if ferr is not None and ferr.relative > FLOAT_WARN:
+        warnings.warn(
+            f"in single precision u differs from double by {ferr.relative:.1e} of max|u| "
+            f"({ferr.steps} samples of {ferr.sequence}); the header states it, but consider "
+            "c_type='double'",
+            ConditioningWarning,
+            stacklevel=3,
+        )
     comment = header_comment(name=name, c_type=c_type, real=real, names=names,
                              version=__version__, flops=flops, hopf=hopf,
                              float_error=ferr)  # fmt: skip

@@ -16,11 +16,14 @@ printed array back from the finished text, for the exporter's own check.
 from __future__ import annotations
 
 import re
+import textwrap
 
 import numpy as np
 
 __all__ = ["c_array", "c_literal", "comment_block", "header_text", "parse_array", "source_text"]
 
+#: Columns of the generated code (matrix rows and comment lines are wrapped to it).
+WIDTH = 96
 #: Significant digits that round-trip binary64 and binary32 values.
 DIGITS = {"double": 17, "float": 9}
 
@@ -43,8 +46,13 @@ def c_literal(value: float, c_type: str = "double") -> str:
 
 
 def c_array(name: str, M: np.ndarray, c_type: str) -> str:
-    """``static const TYPE name[rows][cols] = {{...}, ...};``, one row per line."""
-    rows = ["    {" + ", ".join(c_literal(v, c_type) for v in row) + "}" for row in np.asarray(M)]
+    """``static const TYPE name[rows][cols] = {{...}, ...};``, a row per line, wrapped at
+    :data:`WIDTH` columns (C99 guarantees only 4095 characters per source line)."""
+    rows = []
+    for row in np.asarray(M):
+        text = ", ".join(c_literal(v, c_type) for v in row)
+        lines = textwrap.wrap(text, WIDTH - 6, break_long_words=False, break_on_hyphens=False)
+        rows.append("    {" + "\n     ".join(lines) + "}")
     shape = "".join(f"[{k}]" for k in np.shape(M))
     return f"static const {c_type} {name}{shape} = {{\n" + ",\n".join(rows) + "\n};\n"
 
@@ -99,9 +107,16 @@ def comment_text(text: str) -> str:
 
 
 def comment_block(lines: list[str]) -> str:
-    """Lines as one C block comment (each made safe by :func:`comment_text`)."""
-    body = "\n".join((" * " + comment_text(line)).rstrip() for line in lines)
-    return "/*\n" + body + "\n */\n"
+    """Lines as one C block comment (each made safe by :func:`comment_text`, and a long
+    one wrapped at :data:`WIDTH` columns, its continuation indented)."""
+    out = []
+    for line in lines:
+        text = comment_text(line)
+        indent = " " * (len(text) - len(text.lstrip()) + 4)
+        wrapped = textwrap.wrap(text, WIDTH - 3, subsequent_indent=indent,
+                                break_long_words=False, break_on_hyphens=False)  # fmt: skip
+        out += [(" * " + w).rstrip() for w in wrapped] or [" *"]
+    return "/*\n" + "\n".join(out) + "\n */\n"
 
 
 def header_text(name: str, c_type: str, sizes: dict, dt: float, comment: list[str]) -> str:
