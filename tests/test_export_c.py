@@ -295,6 +295,7 @@ def test_other_unsupported_inputs_are_refused(tmp_path, oscillator):
         (oscillator, {"names": {"y": ["a", "b"]}}, "has 2 names"),
         (oscillator, {"names": {"z": ["a"]}}, "mapping"),
         (oscillator, {"names": {"u": "force"}}, "list of strings"),
+        (oscillator, {"names": {"u": 3}}, "list of strings"),
         (control.ss([[1.0]], [[1.0]], [[1.0]], [[0.0]], dt=True), {}, "dt = True"),
         (control.ss([[1.0]], [[1e39]], [[1.0]], [[0.0]], dt=0.1), {"c_type": "float"},
          "overflows float"),

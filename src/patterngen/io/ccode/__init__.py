@@ -213,7 +213,7 @@ def _names(names, real: Realization) -> dict[str, list[str]]:
         given = names.get(key)
         if given is None:
             continue
-        if isinstance(given, str) or not all(isinstance(v, str) for v in given):
+        if not isinstance(given, list | tuple) or not all(isinstance(v, str) for v in given):
             raise ExportError(f"names[{key!r}] should be a list of strings")
         if len(given) != count:
             raise ExportError(f"names[{key!r}] has {len(given)} names, the controller {count}")
