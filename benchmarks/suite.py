@@ -6,8 +6,8 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 import patterngen as pg
-from patterngen.linalg import care
 from patterngen.linalg import backends as cb
+from patterngen.linalg import care
 from patterngen.linalg.riccati import choose_backend
 from patterngen.systems.chain import oscillator_chain
 

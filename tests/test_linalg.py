@@ -15,8 +15,8 @@ from patterngen.errors import RiccatiError, RiccatiFallbackWarning
 from patterngen.linalg import (
     PatternSylvester,
     UnstableSubspaces,
-    care,
     backends,
+    care,
     care_residual,
     uncontrollable_modes,
     unobservable_modes,

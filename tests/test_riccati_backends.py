@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 import patterngen as pg
 from carex import cases
 from patterngen.errors import RiccatiFallbackWarning
-from patterngen.linalg import care, care_residual
 from patterngen.linalg import backends as cb
+from patterngen.linalg import care, care_residual
 from patterngen.linalg.riccati import choose_backend
 
 BACKENDS = [

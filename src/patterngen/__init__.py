@@ -28,6 +28,7 @@ from .errors import (
     TimebaseError,
     VerificationError,
 )
+from .io.ccode import export_c
 from .parallel import RobustnessResult, SweepResult, robustness, sweep
 from .problem.discretize import c2d
 from .problem.pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
@@ -105,6 +106,7 @@ __all__ = [
     "design",
     "dual_regulator_residual",
     "errors",
+    "export_c",
     "jordan",
     "oscillation",
     "ramp",

@@ -1,3 +1,6 @@
-"""Files in and out: design specs (JSON, TOML, .mat), named patterns, the exchange
-formats of designs and controllers (.json, .mat, .npz); bytes and mappings in and out —
-reading and writing files is the command line's job (:mod:`patterngen.cli`)."""
+"""Files in and out: design specs (JSON, TOML, .mat, :mod:`.spec`), named patterns
+(:mod:`.patterns`), the exchange formats of designs and controllers (.json, .mat, .npz,
+:mod:`.exchange`) and the C export of a sampled-data controller (:mod:`.ccode`). Bytes,
+mappings and files in, bytes and files out; nothing here imports the command line, and
+this package imports none of its modules eagerly (the spec readers sit below the design
+routes, the C export above them)."""

@@ -34,6 +34,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
 from . import backends, worker
 from .riccati import RiccatiSolution, care, dare
 

@@ -38,8 +38,7 @@ from ..errors import (
     RiccatiError,
     StabilizabilityError,
 )
-from ..linalg.riccati import dare
-from ..linalg.riccati import care
+from ..linalg.riccati import care, dare
 from ..linalg.sylvester import PatternSylvester
 from ..timebase import require_same_timebase
 from .pattern import TargetPattern
