@@ -12,6 +12,7 @@ from .analysis import (
     closed_loop,
     transient_cost,
 )
+from .circulant import CirculantDesignResult, CirculantPlant, travelling_wave
 from .design import DesignResult, baseline, design, varrho
 from .discretize import c2d
 from .errors import (
@@ -47,6 +48,8 @@ __all__ = [
     "AdmissibilityReport",
     "AssumptionError",
     "AssumptionReport",
+    "CirculantDesignResult",
+    "CirculantPlant",
     "DesignResult",
     "DetectabilityError",
     "DimensionError",
@@ -85,5 +88,6 @@ __all__ = [
     "solve_regulator",
     "sweep",
     "transient_cost",
+    "travelling_wave",
     "varrho",
 ]

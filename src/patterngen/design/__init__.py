@@ -164,6 +164,14 @@ def design(
     >>> result.controller.nstates
     3
     """
+    from ..circulant.plant import CirculantPlant  # a ring of identical agents: its own route
+
+    if isinstance(plant, CirculantPlant):
+        from ..circulant.design import design_circulant
+
+        return design_circulant(
+            plant, pattern, X, U, method=method, verify=verify, xu=xu, **options
+        )
     if method not in METHODS:
         raise ValueError(f"unknown design method {method!r}; choose one of {METHODS}")
     check_types(plant, pattern)
