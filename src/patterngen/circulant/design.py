@@ -55,7 +55,7 @@ from .accuracy import accuracy_bound
 from .assumptions import ring_assumptions
 from .evaluate import ring_cost
 from .plant import CirculantPlant
-from .regulator import columns_on, dual_residual, pi_hat, resolve_xu
+from .regulator import check_inputs, columns_on, dual_residual, pi_hat, resolve_xu
 from .result import CirculantDesignResult, ControllerSymbols
 from .riccati import care_batch
 from .symbols import ring_symbols
@@ -89,7 +89,7 @@ def _ro(a):
     return a
 
 
-def _check_call(pattern, method, verify, xu, options):
+def _check_call(plant, pattern, method, verify, xu, options):
     if method not in ("auto", "riccati"):
         raise ValueError(
             f"method={method!r} is not available for a CirculantPlant: its route is Theorem 2 "
@@ -108,6 +108,8 @@ def _check_call(pattern, method, verify, xu, options):
             f"option(s) {sorted(options)} do not apply to the circulant route (it solves its "
             "per-frequency Riccati equations itself, batched)"
         )
+    if not isinstance(plant, CirculantPlant):
+        raise DimensionError(f"plant should be a CirculantPlant, got {type(plant).__name__}")
     if not isinstance(pattern, TargetPattern):
         raise DimensionError(f"pattern should be a TargetPattern, got {type(pattern).__name__}")
     if pattern.discrete:
@@ -180,7 +182,8 @@ def design_circulant(
     >>> res.support, res.X.shape
     ((1,), (16, 2))
     """
-    _check_call(pattern, method, verify, xu, options)
+    _check_call(plant, pattern, method, verify, xu, options)
+    X, U = check_inputs(plant, pattern, X, U)  # before any work
     N, r, Lam = plant.N, pattern.r, pattern.Lam
     sym = ring_symbols(plant)  # RankDeficiencyError for a singular ring, naming k
     w, K_ = sym.weight, len(sym.k)

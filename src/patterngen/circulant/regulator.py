@@ -35,6 +35,7 @@ from . import dft
 __all__ = [
     "SUPPORT_RTOL",
     "FrequencyRegulator",
+    "check_inputs",
     "columns_on",
     "dual_residual",
     "pi_hat",
@@ -136,12 +137,10 @@ def pi_hat(plant, pattern):
     return dft.forward(pattern.Pi.reshape(plant.N, np_, pattern.r))
 
 
-def resolve_xu(plant, pattern, sym, X, U):
-    """(S, X̂, Û, residuals): the minimum-norm solution of (9) per frequency of the support
-    of Π̂, or a given (X, U) on its own support."""
-    N, r = plant.N, pattern.r
-    sizes = plant.agent_sizes
-    m, nu, np_ = sizes["n"], sizes["n_u"], sizes["n_p"]
+def check_inputs(plant, pattern, X, U):
+    """Validate the pattern and a given (X, U) against the ring, before any work; returns
+    the given (X, U) as arrays (or ``(None, None)``)."""
+    r, np_ = pattern.r, plant.agent_sizes["n_p"]
     if (X is None) != (U is None):
         raise DimensionError("give both X and U, or neither (then (9) is solved from Π)")
     if pattern.Pi is not None:
@@ -158,6 +157,18 @@ def resolve_xu(plant, pattern, sym, X, U):
                 "no (X, U) given and the regulator equation (9) cannot be solved: it needs "
                 "the pattern's Π and the ring's Cp"
             )
+        return None, None
+    X = as_matrix(X, "X", (plant.n, r), hint="X is n × r")
+    return X, as_matrix(U, "U", (plant.n_u, r), hint="U is n_u × r")
+
+
+def resolve_xu(plant, pattern, sym, X, U):
+    """(S, X̂, Û, residuals): the minimum-norm solution of (9) per frequency of the support
+    of Π̂, or a given (X, U) (checked by :func:`check_inputs`) on its own support."""
+    N, r = plant.N, pattern.r
+    sizes = plant.agent_sizes
+    m, nu = sizes["n"], sizes["n_u"]
+    if X is None:
         Pi_hat = pi_hat(plant, pattern)
         S = support(Pi_hat, float(np.linalg.norm(pattern.Pi)))
         sols = [solve_at(sym.A[j], sym.B2[j], sym.Cp[j], sym.Dp[j], pattern.Lam, Pi_hat[j],
@@ -165,8 +176,7 @@ def resolve_xu(plant, pattern, sym, X, U):
         Xh = np.array([s.X for s in sols]).reshape(len(S), m, r)
         Uh = np.array([s.U for s in sols]).reshape(len(S), nu, r)
     else:
-        Xd = as_matrix(X, "X", (plant.n, r), hint="X is n × r")
-        Ud = as_matrix(U, "U", (plant.n_u, r), hint="U is n_u × r")
+        Xd, Ud = X, U
         Xa, Ua = dft.forward(Xd.reshape(N, m, r)), dft.forward(Ud.reshape(N, nu, r))
         nrm = np.linalg.norm(Xa, axis=(1, 2)) ** 2 + np.linalg.norm(Ua, axis=(1, 2)) ** 2
         tot = float(np.linalg.norm(Xd) ** 2 + np.linalg.norm(Ud) ** 2)

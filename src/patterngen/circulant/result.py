@@ -25,7 +25,13 @@ from . import dft
 from .plant import CirculantPlant
 from .symbols import RingSymbols
 
-__all__ = ["CONTROLLER_MAX_N", "CirculantDesignResult", "ControllerSymbols"]
+__all__ = [
+    "CONTROLLER_MAX_N",
+    "CirculantDesignResult",
+    "ControllerSymbols",
+    "controller_matrices",
+    "dense_controller",
+]
 
 #: Largest number of controller states n + r for which ``controller`` is formed densely.
 CONTROLLER_MAX_N = 4000
@@ -168,8 +174,6 @@ class CirculantDesignResult:
         DimensionError
             If n + r exceeds ``CONTROLLER_MAX_N`` (the message names the size).
         """
-        import control
-
         plant, N, r = self.plant, self.plant.N, self.pattern.r
         if plant.n + r > CONTROLLER_MAX_N:
             raise DimensionError(
@@ -178,18 +182,7 @@ class CirculantDesignResult:
                 "result.controller_symbols() (block-circulant form) or "
                 "patterngen.circulant.simulate_ring, which work at any N"
             )
-        Ak, Bk, Ck, Dk = controller_matrices(self)
-        sizes = plant.agent_sizes
-        return control.ss(
-            Ak,
-            Bk,
-            Ck,
-            Dk,
-            inputs=[f"y[{k}]" for k in range(N * sizes["n_y"])],
-            outputs=[f"u[{k}]" for k in range(N * sizes["n_u"])],
-            states=[f"xhat[{i}]" for i in range(plant.n)] + [f"xi[{j}]" for j in range(r)],
-            name="pattern_controller",
-        )
+        return dense_controller(self)
 
     # -- readable output -----------------------------------------------------------------
     def __repr__(self) -> str:
@@ -222,9 +215,11 @@ class CirculantDesignResult:
         return "\n".join(line for line in lines if line)
 
 
-def controller_matrices(res: CirculantDesignResult):
-    """``(A_K, B_K, C_K, D_K)`` of (48), dense, from the symbols (moderate N)."""
-    N, sym, g = res.plant.N, res.symbols, res.gains
+def controller_matrices(res: CirculantDesignResult, gains: ControllerSymbols | None = None):
+    """``(A_K, B_K, C_K, D_K)`` of (48), dense, from the symbols (moderate N); ``gains``
+    replaces the design's (e.g. a truncated controller, :mod:`.locality`)."""
+    N, sym = res.plant.N, res.symbols
+    g = res.gains if gains is None else gains
     Lam = res.pattern.Lam
     r = Lam.shape[0]
     off = lambda hat: dft.offsets_of(hat, N)  # noqa: E731
@@ -252,3 +247,22 @@ def controller_matrices(res: CirculantDesignResult):
     Bk = np.vstack([-Fd, -Vd])
     Ck = np.hstack([Kd, Nd])
     return Ak, Bk, Ck, np.zeros((Ck.shape[0], Bk.shape[1]))
+
+
+def dense_controller(res: CirculantDesignResult, gains: ControllerSymbols | None = None):
+    """(48) as a named python-control ``StateSpace`` (states ``xhat[i]``, ``xi[j]``)."""
+    import control
+
+    plant, N, r = res.plant, res.plant.N, res.pattern.r
+    Ak, Bk, Ck, Dk = controller_matrices(res, gains)
+    sizes = plant.agent_sizes
+    return control.ss(
+        Ak,
+        Bk,
+        Ck,
+        Dk,
+        inputs=[f"y[{k}]" for k in range(N * sizes["n_y"])],
+        outputs=[f"u[{k}]" for k in range(N * sizes["n_u"])],
+        states=[f"xhat[{i}]" for i in range(plant.n)] + [f"xi[{j}]" for j in range(r)],
+        name="pattern_controller",
+    )
