@@ -123,12 +123,12 @@ class LocalityReport:
 
     def table(self) -> str:
         """The rows as a plain-text table."""
-        lines = [f"{'±m':>4}  {'cost':>14}  {'cost / optimal':>14}  admissible"]
+        lines = [f"{'±m':>4}  {'cost':>16}  {'γ/γ* − 1':>10}  admissible"]
         for row in self.rows:
-            cost = "-" if row["cost"] is None else f"{row['cost']:.8g}"
-            ratio = "-" if row["ratio"] is None else f"{row['ratio']:.6f}"
+            cost = "-" if row["cost"] is None else f"{row['cost']:.10g}"
+            ratio = "-" if row["ratio"] is None else f"{row['ratio'] - 1:.2e}"
             ok = "yes" if row["admissible"] else f"no ({row['reason']})"
-            lines.append(f"{row['neighbours']:>4}  {cost:>14}  {ratio:>14}  {ok}")
+            lines.append(f"{row['neighbours']:>4}  {cost:>16}  {ratio:>10}  {ok}")
         return "\n".join(lines)
 
 
