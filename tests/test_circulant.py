@@ -13,7 +13,6 @@ import warnings
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
 
 import patterngen as pg
 from circulant_problems import random_ring, ring_problem, rings
@@ -90,6 +89,20 @@ def test_agent_domain_products_match_the_dense_ones():
 
 
 # -- the problem data ---------------------------------------------------------------------
+def _scalar_blocks() -> dict:
+    """One state per agent, Â = 0.5 unstable at every frequency."""
+    return {
+        "A": {0: [[0.5]]},
+        "B1": {0: [[1.0, 0.0]]},
+        "B2": {0: [[1.0]]},
+        "C1": {0: [[1.0], [0.0]]},
+        "D1": {0: [[0.0], [1.0]]},
+        "C2": {0: [[1.0]]},
+        "D2": {0: [[0.0, 1.0]]},
+        "Cp": {0: [[1.0]]},
+    }
+
+
 def test_dense_plant_and_back():
     ring = random_ring(7, 6, 2, 2, 1, (0, 1, -1, 2))
     dense = ring.dense()
@@ -144,8 +157,7 @@ def test_travelling_wave_convention():
     ],
 )
 def test_bad_data_is_refused_naming_the_matrix(kwargs, error, match):
-    base = dict(A={0: [[0.5]]}, B1={0: [[1.0, 0.0]]}, B2={0: [[1.0]]}, C1={0: [[1.0], [0.0]]},
-                D1={0: [[0.0], [1.0]]}, C2={0: [[1.0]]}, D2={0: [[0.0, 1.0]]}, Cp={0: [[1.0]]})  # fmt: skip
+    base = _scalar_blocks()
     base.update(kwargs)
     with pytest.raises(error, match=match):
         pg.CirculantPlant(6, **base)
@@ -245,8 +257,7 @@ def test_given_xu_and_the_lqg_special_case():
 
 # -- assumptions and refusals, per spatial frequency ---------------------------------------
 def _scalar_ring(**kw):
-    base = dict(A={0: [[0.5]]}, B1={0: [[1.0, 0.0]]}, B2={0: [[1.0]]}, C1={0: [[1.0], [0.0]]},
-                D1={0: [[0.0], [1.0]]}, C2={0: [[1.0]]}, D2={0: [[0.0, 1.0]]}, Cp={0: [[1.0]]})  # fmt: skip
+    base = _scalar_blocks()
     base.update(kw)
     return pg.CirculantPlant(8, **base)
 
