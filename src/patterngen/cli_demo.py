@@ -21,7 +21,8 @@ from .cli_output import UsageError, png_bytes, prepare_out, write_files
 from .design import design
 from .pattern import TargetPattern
 
-__all__ = ["FORMATION_FILES", "add_demo_parser", "cmd_demo", "demo_formation"]
+__all__ = ["FORMATION_FILES", "RING_FILES", "add_demo_parser", "cmd_demo", "demo_formation",
+           "demo_ring"]  # fmt: skip
 
 
 def add_demo_parser(sub) -> None:
@@ -57,6 +58,14 @@ def add_demo_parser(sub) -> None:
         help="formation: largest N of the design-time table (default 400; sizes that "
         "would not fit the two-minute budget are skipped and listed)",
     )
+    m.add_argument(
+        "--ring",
+        type=int,
+        metavar="N",
+        help="formation: instead, N identical agents on a ring designed exactly through the "
+        "block DFT (any N: 10000 in seconds): writes ring_wave.png, ring_rephasing.png, "
+        "ring_locality.png, ring_scaling.png and ring_summary.json",
+    )
     m.set_defaults(func=cmd_demo)
 
 
@@ -66,7 +75,8 @@ class _DefaultOut(str):
 
 def cmd_demo(args) -> int:
     """``patterngen demo``: dispatch to the three demos."""
-    formation_only = {"--agents": args.agents, "--scaling-max": args.scaling_max}
+    formation_only = {"--agents": args.agents, "--scaling-max": args.scaling_max,
+                      "--ring": args.ring}  # fmt: skip
     if args.name != "formation":
         given = [k for k, v in formation_only.items() if v is not None]
         if args.workers is not None:
@@ -75,6 +85,9 @@ def cmd_demo(args) -> int:
             raise UsageError(f"{', '.join(given)} apply to 'demo formation' only")
     if args.name == "formation":
         out = "demo-formation" if isinstance(args.out, _DefaultOut) else args.out
+        if args.ring is not None:
+            given = [k for k, v in formation_only.items() if v is not None and k != "--ring"]
+            return demo_ring(Path(out), args.ring, given=given)
         return demo_formation(
             Path(out),
             agents=6 if args.agents is None else args.agents,
@@ -243,6 +256,54 @@ def demo_formation(out: Path, *, agents: int, workers: int | None, scaling_max: 
         f"  design time: {sc}"
         + (f" (skipped {list(s['scaling_skipped'])})" if s["scaling_skipped"] else "")
     )
+    print(f"  wrote {len(written)} files in {s['elapsed_seconds']:.1f} s:")
+    for p in written:
+        print(f"    {p}")
+    return 0
+
+
+#: The files ``demo formation --ring N`` writes (and the only ones it touches in DIR).
+RING_FILES = (
+    "ring_wave.png",
+    "ring_rephasing.png",
+    "ring_locality.png",
+    "ring_scaling.png",
+    "ring_summary.json",
+)
+
+
+def demo_ring(out: Path, agents: int, *, given=()) -> int:
+    """``patterngen demo formation --ring N``: :mod:`patterngen.circulant.showcase`."""
+    start = time.perf_counter()
+    if given:
+        raise UsageError(f"{', '.join(given)} do not apply to 'demo formation --ring N'")
+    if agents < 3:
+        raise UsageError(f"--ring should be ≥ 3 agents, got {agents}")
+    prepare_out(out)
+
+    def say(message: str) -> None:
+        print(f"[{time.perf_counter() - start:5.1f} s] {message}", file=sys.stderr, flush=True)
+
+    from .circulant import showcase
+    from .circulant.figures import figures
+
+    demo = showcase.run(agents, log=say)
+    say("drawing the figures")
+    files = {name: png_bytes(fig) for name, fig in figures(demo).items()}
+    s = showcase.summary(demo)
+    s["elapsed_seconds"] = round(time.perf_counter() - start, 2)
+    files["ring_summary.json"] = (json.dumps(s, indent=2) + "\n").encode()
+    assert set(files) == set(RING_FILES)
+    written = write_files(out, files)
+    print(f"Ring of {agents} identical agents (n = {s['n']}), travelling wave k = 1, ω = 1:")
+    print(f"  cost {s['cost_optimal']:.10g} (accuracy {s['accuracy']:.1e}), designed in "
+          f"{s['design_seconds']:.2f} s through the block DFT, verified")  # fmt: skip
+    sim = f"simulated in {s['simulation_seconds']:.2f} s"
+    print(f"  a push on agent {s['push']['agent']} re-phases the wave by "
+          f"{s['phase_shift_deg']:.3g} deg ({sim})")  # fmt: skip
+    rows = {r["neighbours"]: r for r in s["locality"]["rows"]}
+    print(f"  controller truncated to ±1 / ±2 neighbours: cost × {rows[1]['ratio']:.6f} / "
+          f"{rows[2]['ratio']:.6f} (N = {s['locality']['agents']}, exact)")  # fmt: skip
     print(f"  wrote {len(written)} files in {s['elapsed_seconds']:.1f} s:")
     for p in written:
         print(f"    {p}")

@@ -71,8 +71,14 @@ class RingSimulation:
     def target_p(self, segment: int = -1) -> tuple[np.ndarray, np.ndarray]:
         """``(t, p_target)`` of the steady state (11) of a segment on the samples t ≥ t_k."""
         tk, rho = self.targets[segment]
-        ts = self.t[self.t >= tk - GRID_RTOL * (self.t[1] - self.t[0])]
-        xi = np.array([sla.expm(self.Lam * (s - tk)) @ rho for s in ts])
+        dt = self.t[1] - self.t[0]
+        ts = self.t[self.t >= tk - GRID_RTOL * dt]
+        xi = np.empty((ts.size, rho.size))
+        if ts.size:
+            step = sla.expm(self.Lam * dt)
+            xi[0] = sla.expm(self.Lam * (ts[0] - tk)) @ rho
+            for j in range(1, ts.size):
+                xi[j] = step @ xi[j - 1]  # ξ_o(t) = e^{Λ(t − t_k)} ρ_o (11)
         return ts, xi @ self.Pi.T
 
 
