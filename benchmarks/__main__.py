@@ -93,6 +93,18 @@ def main(argv=None) -> int:
         "Linear closed-loop simulation against python-control's forced_response",
         lambda: _optional("benchmarks.bench_sim", "table"),
     )
+    step(
+        "Rings of identical agents through the block DFT against the dense route",
+        lambda: _optional(
+            "benchmarks.bench_circulant",
+            "table",
+            tuple(
+                N
+                for N in (1_000, 10_000, 100_000, 1_000_000)
+                if N <= (10_000 if args.quick else 10**6)
+            ),
+        ),
+    )
     exps = suite.exponents(d_rows, s_rows)
     plot = _plot(d_rows, s_rows, exps, args.out)
     elapsed = time.time() - started
