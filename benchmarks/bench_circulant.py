@@ -136,17 +136,17 @@ def plot(rows, out: Path) -> Path:
     dense = [r for r in rows if r["route"] == "dense" and "seconds" in r]
     fig = Figure(figsize=(6.4, 4.6), layout="constrained")
     ax = fig.subplots()
-    N = np.array([r["N"] for r in circ], dtype=float)
-    t = np.array([r["seconds"] for r in circ])
+    pts = sorted([(r["N"], r["seconds"]) for r in circ] + [(r["N"], r["circulant"]) for r in dense])
+    N = np.array([p[0] for p in pts], dtype=float)
+    t = np.array([p[1] for p in pts])
     ax.loglog(N, t, "o-", label="circulant route (block DFT)")
     if dense:
-        ax.loglog([r["N"] for r in dense], [r["circulant"] for r in dense], "o", color="tab:blue",
-                  mfc="none")  # fmt: skip
         ax.loglog([r["N"] for r in dense], [r["seconds"] for r in dense], "s-",
                   color="tab:red", label="dense route (two n × n CAREs)")  # fmt: skip
         Nd = np.array([r["N"] for r in dense], dtype=float)
         ax.loglog(Nd, dense[-1]["seconds"] * (Nd / Nd[-1]) ** 3, "r:", lw=0.8, label="∝ N³")
-    ax.loglog(N, t[-1] * N / N[-1], "k:", lw=0.8, label="∝ N")
+    big = N >= 1000
+    ax.loglog(N[big], t[-1] * N[big] / N[-1], "k:", lw=0.8, label="∝ N")
     ax.set(xlabel="agents N (m = 2 states each)", ylabel="design time [s], 1 BLAS thread",
            title="Ring of identical agents: Theorem 2 through the block DFT")  # fmt: skip
     ax.grid(True, which="both", alpha=0.3)
