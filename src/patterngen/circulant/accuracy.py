@@ -1,16 +1,16 @@
 """How accurately a ring design knows its own cost: ``CirculantDesignResult.accuracy``.
 
-``accuracy`` bounds |γ_reported − γ_true| / γ for the returned controller, relative to γ
+``accuracy`` bounds ``|γ_reported − γ_true| / γ`` for the returned controller, relative to γ
 itself. γ* is a sum of PSD traces, so errors do not cancel catastrophically and every
 frequency contributes its own (SPEC-NOTES §9). The bound adds, relative to γ:
 
-* **Riccati solutions.** Σ_k w_k |ϱ_k^primal − ϱ_k^dual|: the two forms of the LQG cost
+* **Riccati solutions.** ``Σ_k w_k |ϱ_k^primal − ϱ_k^dual|``: the two forms of the LQG cost
   at frequency k, tr(B̂1ᴴP̂B̂1) + tr(K̂Q̂K̂ᴴ) and tr(Ĉ1Q̂Ĉ1ᴴ) + tr(F̂ᴴP̂F̂), share P̂, Q̂ but use
   them differently, so first-order errors of the solutions show as their difference
   (summed in absolute value: per-frequency errors cannot cancel); and
   Σ_k w_k (ε_P(k) + ε_Q(k)) ϱ_k(0, 0), the relative residuals ε of (47 at k) taken as a
   relative perturbation of each frequency's cost.
-* **The pattern part.** |pattern primal − pattern dual| and the disagreement of the
+* **The pattern part.** ``|pattern primal − pattern dual|`` and the disagreement of the
   least-squares objective with the primal form (:mod:`.vtilde`).
 * **The realized loop.** The block-wise analogue of the dense route's
   ``10 eps ‖A_cl‖ κ_Λ / gap`` (:mod:`patterngen.design.accuracy`): the pattern block moves

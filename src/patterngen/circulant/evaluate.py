@@ -13,7 +13,7 @@ frequency basis:
   ``a = √2 Re x̂_l``, ``b = −√2 Im x̂_l`` (an orthogonal change of basis of the real ring),
   under which a symbol becomes ``[[Re M̂, Im M̂], [−Im M̂, Re M̂]]``, a column-type block
   ``[√2 Re X̂; −√2 Im X̂]`` and a row-type one ``√2 [Re Ŷ, Im Ŷ]`` — it is an ordinary
-  real plant and controller of size m·|S|, evaluated by the independent
+  real plant and controller of size ``m·|S|``, evaluated by the independent
   :func:`patterngen.transient_cost`, which knows nothing of the design.
 
 The squared H2 norm of a block-diagonal system is the sum over its blocks, and the stable

@@ -3,7 +3,7 @@
 The optimal 𝒦 and 𝓕 of a ring are block-circulant with blocks at *every* offset — each
 agent's input depends on every agent's estimate — but the blocks decay with the distance
 between agents (exponentially, for a symbol analytic on the unit circle: Bamieh, Paganini
-& Dahleh, IEEE TAC 47(7), 2002). A distributed implementation keeps the offsets |o| ≤ m:
+& Dahleh, IEEE TAC 47(7), 2002). A distributed implementation keeps the offsets ``|o| ≤ m``:
 
     𝒦^m = Σ_{|o|≤m} 𝒦_o (block (i, i + o)),  𝓕^m likewise,  N^m = U − 𝒦^m X,
 
@@ -41,7 +41,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class GainDecay:
-    """‖𝒦_o‖ and ‖𝓕_o‖ (Frobenius) against the distance |o| = 0 … ⌊N/2⌋.
+    """‖𝒦_o‖ and ‖𝓕_o‖ (Frobenius) against the distance ``|o|`` = 0 … ⌊N/2⌋.
 
     Attributes
     ----------
@@ -49,7 +49,7 @@ class GainDecay:
     K, F : (D,) ndarray
         max(‖𝒦_o‖, ‖𝒦_{−o}‖) and the same for 𝓕, relative to the block at offset 0.
     rate_K, rate_F : float
-        The fitted decay per agent: ‖·‖ ≈ c·exp(−rate·|o|) over the distances where the
+        The fitted decay per agent: ``‖·‖ ≈ c·exp(−rate·|o|)`` over the distances where the
         norm is above 1e-13 (rounding), 0 if it does not decay.
     """
 
@@ -84,7 +84,7 @@ def gain_decay(result: CirculantDesignResult) -> GainDecay:
 
 
 def truncate(result: CirculantDesignResult, m: int) -> ControllerSymbols:
-    """The controller (48) with 𝒦 and 𝓕 kept at the offsets |o| ≤ m (module docstring)."""
+    """The controller (48) with 𝒦 and 𝓕 kept at the offsets ``|o| ≤ m`` (module docstring)."""
     N, sym = result.plant.N, result.symbols
     keep = {o % N for o in range(-int(m), int(m) + 1)}
     signed = sorted({o if o <= N // 2 else o - N for o in keep})

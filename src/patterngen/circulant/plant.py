@@ -105,7 +105,7 @@ class CirculantPlant:
         Number of agents, ≥ 1.
     A, B1, B2, C1, D1, C2, D2 : mapping int → array_like
         Each matrix by its blocks at the neighbour offsets: ``{0: A0, 1: A1, -1: A_1}``
-        is block (i, i + o mod N) = A_o; offsets with |o| < N (offsets that coincide
+        is block (i, i + o mod N) = A_o; offsets with ``|o| < N`` (offsets that coincide
         mod N add up). A bare 2-D array means ``{0: array}``. Block shapes: A m × m, B1
         m × n_w, B2 m × n_u, C1 n_z × m, D1 n_z × n_u, C2 n_y × m, D2 n_y × n_w, in the
         agent sizes.

@@ -75,7 +75,7 @@ class CirculantDesignResult:
     cost : float
         γ* = Σ_k ϱ_k(0, 0) + the pattern correction on the support (:mod:`.vtilde`).
     accuracy : float
-        A bound on |cost − true cost of the returned controller| / cost
+        A bound on ``|cost − true cost of the returned controller| / cost``
         (:mod:`patterngen.circulant.design`).
     X, U, Y, V, Vtilde, W, Z : ndarray
         Dense, as in :class:`~patterngen.DesignResult` (n × r, n_u × r, r × n, r × n_y,

@@ -97,16 +97,29 @@ def care_residuals(A, B, Q, S, P) -> np.ndarray:
 
 
 def lyap_batch(Ac, C) -> np.ndarray:
-    """``X`` with ``Acᴴ X + X Ac + C = 0`` for every frequency (batched; NaN where singular)."""
+    """``X`` with ``Acᴴ X + X Ac + C = 0`` for every frequency (batched; NaN where singular).
+
+    The Kronecker form (m² × m² per frequency) for m ≤ ``KRON_MAX_M``, in chunks of at most
+    ~64 MB; scipy's Bartels–Stewart one frequency at a time beyond.
+    """
     K, m, _ = Ac.shape
+    out = np.full((K, m, m), np.nan, dtype=complex)
     if m > KRON_MAX_M:
-        out = np.full(Ac.shape, np.nan, dtype=complex)
         for j in range(K):
             try:
                 out[j] = sla.solve_continuous_lyapunov(_h(Ac[j]), -C[j])
             except (np.linalg.LinAlgError, ValueError):
                 pass
         return out
+    step = max(1, 2**22 // m**4)  # 16 bytes × m⁴ per frequency
+    for lo in range(0, K, step):
+        sl = slice(lo, min(K, lo + step))
+        out[sl] = _lyap_kron(Ac[sl], C[sl])
+    return out
+
+
+def _lyap_kron(Ac, C) -> np.ndarray:
+    K, m, _ = Ac.shape
     eye = np.eye(m)
     L = np.einsum("kij,ab->kiajb", _h(Ac), eye) + np.einsum(
         "ij,kab->kiajb", eye, np.swapaxes(Ac, 1, 2)
@@ -132,7 +145,7 @@ def _hamiltonian_matrix(A, B, Q, S) -> np.ndarray:
 
 
 def _sign(H) -> tuple[np.ndarray, np.ndarray]:
-    """sign(H) by the scaled Newton iteration ``Z ← (Z/c + c Z⁻¹)/2``, c = |det Z|^{1/2m}
+    """sign(H) by the scaled Newton iteration ``Z ← (Z/c + c Z⁻¹)/2``, c = ``|det Z|^{1/2m}``
     (Byers 1987), batched; returns it and the mask of frequencies that converged."""
     K, n2, _ = H.shape
     Z = H.copy()
