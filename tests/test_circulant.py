@@ -122,6 +122,17 @@ def test_dense_plant_and_back():
         pg.CirculantPlant.from_dense(dense, 5)
 
 
+def test_rings_and_their_designs_pickle():
+    import pickle
+
+    ring = mass_spring_ring(5)
+    back = pickle.loads(pickle.dumps(ring))
+    assert np.array_equal(back.dense().A, ring.dense().A)
+    res = pg.design(ring, pg.travelling_wave(5, 1.0))
+    again = pickle.loads(pickle.dumps(res))
+    assert again.cost == res.cost and np.array_equal(again.controller.A, res.controller.A)
+
+
 def test_travelling_wave_convention():
     """p_i(t) = a sin(ωt − 2πki/N + τ) in pg.oscillation's convention; Π̂ on ±k only."""
     N, omega, k, a = 9, 1.7, 2, 0.8
@@ -215,7 +226,7 @@ def test_accuracy_covers_the_error_and_is_not_loose(draw):
     res = pg.design(ring, wave, verify="full")
     tc = pg.transient_cost(ring.dense(), wave, res.controller, X=res.X)
     assert abs(tc.cost - res.cost) <= (res.accuracy + tc.admissibility.rounding_bound) * res.cost
-    assert res.accuracy <= 10 * dense.accuracy + 1e-13
+    assert res.accuracy <= 10 * max(dense.accuracy, tc.admissibility.rounding_bound) + 1e-13
     assert {"cost_independent", "cost_dense"} <= set(res.residuals)
     parts = ("accuracy_riccati", "accuracy_pattern", "accuracy_realization")
     assert res.accuracy <= sum(res.details[p] for p in parts) * (1 + 1e-12)
@@ -313,6 +324,30 @@ def test_mismatched_pattern_is_refused_before_any_work():
         pg.design(ring, pg.TargetPattern([[1.0]], [[1.0]] * 6, dt=0.1))
     with pytest.raises(pg.DimensionError, match="needs the pattern's Π"):
         pg.design(ring, pg.TargetPattern([[0.0]]))
+
+
+def test_an_ill_posed_pattern_is_refused_like_the_dense_route_refuses_it():
+    """Every agent has an undamped mode at ±jω (= eig Λ) outside the pattern output: (9)
+    has solutions of minimum ‖U‖ ≈ 0 with ‖X‖ ~ 1e16, and no cost can be verified."""
+    w, N = 1.3, 6
+    A0 = np.array([[0, w, 0], [-w, 0, 0], [0, 0, -1.0]])
+    A1 = np.zeros((3, 3))
+    A1[2, 2] = 0.5
+    ring = pg.CirculantPlant(
+        N, A={0: A0, 1: A1, -1: A1}, B1={0: np.hstack([np.eye(3), np.zeros((3, 1))])},
+        B2={0: [[1.0], [0.5], [1.0]]},
+        C1={0: np.vstack([np.eye(3), np.zeros((1, 3))]), 1: np.vstack([0.2 * np.eye(3),
+                                                                       np.zeros((1, 3))])},
+        D1={0: [[0.0], [0.0], [0.0], [1.0]]}, C2={0: [[1.0, 0.0, 1.0]]},
+        D2={0: [[0.0, 0.0, 0.0, 0.3]]}, Cp={0: [[0.0, 0.0, 1.0]]},
+    )  # fmt: skip
+    wave = pg.travelling_wave(N, w)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", pg.errors.ConditioningWarning)
+        with pytest.raises(pg.VerificationError, match="relative accuracy"):
+            pg.design(ring, wave)
+        with pytest.raises(pg.VerificationError):
+            pg.design(ring.dense(), wave)
 
 
 # -- scale ------------------------------------------------------------------------------

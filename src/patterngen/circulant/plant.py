@@ -294,6 +294,11 @@ class CirculantPlant:
             kw[name] = kept or {0: first[:, 0, :]}
         return cls(N, **kw)
 
+    def __reduce__(self):
+        # the blocks are read-only views (MappingProxyType), which pickle cannot copy
+        blocks = [None if getattr(self, k) is None else dict(getattr(self, k)) for k in _NAMES]
+        return (type(self), (self.N, *blocks))
+
     def __repr__(self) -> str:
         s = self._sizes
         offs = sorted({o for k in _NAMES if getattr(self, k) is not None for o in getattr(self, k)})
@@ -365,8 +370,8 @@ def travelling_wave(
     Examples
     --------
     >>> wave = travelling_wave(4, 2.0, wave_number=1)
-    >>> wave.Pi.round(12).tolist()
-    [[1.0, 0.0], [0.0, -1.0], [-1.0, -0.0], [-0.0, 1.0]]
+    >>> (wave.Pi.round(12) + 0.0).tolist()  # agent i: sin(2t − πi/2 + τ)
+    [[1.0, 0.0], [0.0, -1.0], [-1.0, 0.0], [0.0, 1.0]]
     """
     if isinstance(N, bool) or not isinstance(N, numbers.Integral) or N < 1:
         raise DimensionError(f"N (the number of agents) should be an integer ≥ 1, got {N!r}")

@@ -97,8 +97,11 @@ def design(
 
     Parameters
     ----------
-    plant : GeneralizedPlant
-        The generalized plant (1).
+    plant : GeneralizedPlant or CirculantPlant
+        The generalized plant (1). A :class:`~patterngen.CirculantPlant` (identical
+        agents on a ring) takes the circulant route,
+        :func:`patterngen.circulant.design_circulant` (method ``"auto"`` or
+        ``"riccati"``), and returns a :class:`~patterngen.CirculantDesignResult`.
     pattern : TargetPattern
         The target pattern (Π, Λ); Assumption 1 was checked when it was built.
     X, U : (n, r), (n_u, r) array_like, optional
