@@ -70,10 +70,13 @@ def realify_rows(Y: np.ndarray, weight: np.ndarray) -> np.ndarray:
 
 
 def loop_costs(sym: dict, K: np.ndarray, F: np.ndarray):
-    """``(cost, stable)`` of the LQG loops at a batch of frequencies (user signals).
+    """``(cost, stable, error)`` of the LQG loops at a batch of frequencies (user signals).
 
     ``sym`` holds ``A, B1, B2, C1, D1, C2, D2`` (L, ·, ·); K (L, n_u, m), F (L, m, n_y).
-    Returns the squared H2 norms (L,) (inf where the loop is not Hurwitz) and the mask.
+    Returns the squared H2 norms (L,) (inf where the loop is not Hurwitz), the mask, and a
+    bound on each cost's relative error, ``10 eps κ(L)`` with κ(L) the condition number
+    of the Lyapunov operator (the worst case of the solve; Bartels–Stewart, used where
+    κ(L) is large, usually does far better).
     """
     A, B1, B2, C1, D1, C2, D2 = (sym[k] for k in ("A", "B1", "B2", "C1", "D1", "C2", "D2"))
     Acl = np.block([[A, B2 @ K], [-F @ C2, A + B2 @ K + F @ C2]])
@@ -83,10 +86,15 @@ def loop_costs(sym: dict, K: np.ndarray, F: np.ndarray):
         eigs = np.linalg.eigvals(Acl)
     stable = np.all(eigs.real < 0, axis=1)
     cost = np.full(A.shape[0], np.inf)
+    error = np.full(A.shape[0], np.inf)
     if np.any(stable):
-        Wo = lyap_batch(Acl[stable], _h(Ccl[stable]) @ Ccl[stable])
+        kappa: list = []
+        Wo = lyap_batch(Acl[stable], _h(Ccl[stable]) @ Ccl[stable], accurate=True,
+                        conditions=kappa)  # fmt: skip
         cost[stable] = np.real(np.einsum("lia,lij,lja->l", np.conj(Bcl[stable]), Wo, Bcl[stable]))
-    return cost, stable
+        kappa = np.array(kappa)
+        error[stable] = 10 * np.finfo(float).eps * np.where(np.isfinite(kappa), kappa, 1e8)
+    return cost, stable, error
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,7 +112,9 @@ class RingCost:
     loops : float
         Σ_{k∉S} w_k ‖loop_k‖²₂.
     rounding_bound : float
-        The S-loop evaluation's own ``rounding_bound``.
+        A bound on the evaluation's own relative error: the pattern loop's
+        ``rounding_bound`` and the loops' ``10 eps κ(L)`` (:func:`loop_costs`), weighted
+        by their costs.
     """
 
     cost: float | None
@@ -125,12 +135,13 @@ def ring_cost(sym, support, K, F, Vtilde, X, U, Lam, Pi) -> RingCost:
     weight = sym.weight
     off = np.setdiff1d(np.arange(len(sym.k)), support)
     d = sym.at(off)
-    loops, stable = loop_costs(d, K[off], F[off])
+    loops, stable, loop_error = loop_costs(d, K[off], F[off])
     if not np.all(stable):
         k = int(sym.k[off][np.flatnonzero(~stable)[0]])
         why = f"the loop at spatial frequency {k} is not Hurwitz"
         return RingCost(None, False, why, None, np.inf, np.nan)
     total_loops = float(np.sum(weight[off] * loops))
+    loops_error = float(np.sum(weight[off] * loops * loop_error))
     w = weight[support]
     s = sym.at(support)
     R = lambda M: None if M is None else realify(M, w)  # noqa: E731
@@ -152,4 +163,6 @@ def ring_cost(sym, support, K, F, Vtilde, X, U, Lam, Pi) -> RingCost:
     rb = float(tc.admissibility.rounding_bound)
     if tc.cost is None or not np.isfinite(tc.cost):
         return RingCost(None, False, f"the pattern loop: {tc.reason}", tc, total_loops, rb)
-    return RingCost(float(tc.cost) + total_loops, True, "", tc, total_loops, rb)
+    cost = float(tc.cost) + total_loops
+    rb = (rb * abs(float(tc.cost)) + loops_error) / max(abs(cost), np.finfo(float).tiny)
+    return RingCost(cost, True, "", tc, total_loops, rb)

@@ -46,6 +46,9 @@ RTOL = 1e-9
 TARGET = 1e-14
 #: Largest agent size for the batched Kronecker Lyapunov solve (beyond: per frequency).
 KRON_MAX_M = 8
+#: Condition number of the Lyapunov operator above which an accurate evaluation
+#: (``lyap_batch(..., accurate=True)``) is redone by Bartels–Stewart.
+KRON_COND_MAX = 1e6
 #: Frequencies per batch (bounds the temporary memory, not the result).
 CHUNK = 16384
 #: The sign iteration: at most this many steps, converged at this relative step.
@@ -96,29 +99,45 @@ def care_residuals(A, B, Q, S, P) -> np.ndarray:
     return np.where(scale > 0, r / np.where(scale > 0, scale, 1.0), r)
 
 
-def lyap_batch(Ac, C) -> np.ndarray:
+def lyap_batch(Ac, C, *, accurate: bool = False, conditions: list | None = None) -> np.ndarray:
     """``X`` with ``Acᴴ X + X Ac + C = 0`` for every frequency (batched; NaN where singular).
 
     The Kronecker form (m² × m² per frequency) for m ≤ ``KRON_MAX_M``, in chunks of at most
-    ~64 MB; scipy's Bartels–Stewart one frequency at a time beyond.
+    ~64 MB; scipy's Bartels–Stewart one frequency at a time beyond. Its LU solve attains
+    the worst-case accuracy κ(L)·eps of the Lyapunov operator L, which Bartels–Stewart
+    usually beats by orders of magnitude on ill-conditioned operators: with ``accurate``
+    (an evaluation, not a Newton step whose result is verified anyway), the frequencies
+    with κ(L) > ``KRON_COND_MAX`` are solved again by Bartels–Stewart; ``conditions`` (a
+    list) receives κ(L) of every frequency (NaN beyond ``KRON_MAX_M``).
     """
     K, m, _ = Ac.shape
     out = np.full((K, m, m), np.nan, dtype=complex)
     if m > KRON_MAX_M:
         for j in range(K):
-            try:
-                out[j] = sla.solve_continuous_lyapunov(_h(Ac[j]), -C[j])
-            except (np.linalg.LinAlgError, ValueError):
-                pass
+            out[j] = _lyap_one(Ac[j], C[j])
+        if conditions is not None:
+            conditions.extend([np.nan] * K)
         return out
     step = max(1, 2**22 // m**4)  # 16 bytes × m⁴ per frequency
     for lo in range(0, K, step):
         sl = slice(lo, min(K, lo + step))
-        out[sl] = _lyap_kron(Ac[sl], C[sl])
+        out[sl], cond = _lyap_kron(Ac[sl], C[sl], accurate or conditions is not None)
+        if conditions is not None:
+            conditions.extend(cond.tolist())
+        if accurate:
+            for j in np.flatnonzero(~(cond <= KRON_COND_MAX)):
+                out[lo + j] = _lyap_one(Ac[lo + j], C[lo + j])
     return out
 
 
-def _lyap_kron(Ac, C) -> np.ndarray:
+def _lyap_one(Ac, C) -> np.ndarray:
+    try:
+        return sla.solve_continuous_lyapunov(_h(Ac), -C)
+    except (np.linalg.LinAlgError, ValueError):
+        return np.full(Ac.shape, np.nan, dtype=complex)
+
+
+def _lyap_kron(Ac, C, want_cond: bool = False):
     K, m, _ = Ac.shape
     eye = np.eye(m)
     L = np.einsum("kij,ab->kiajb", _h(Ac), eye) + np.einsum(
@@ -126,8 +145,9 @@ def _lyap_kron(Ac, C) -> np.ndarray:
     )
     L = L.reshape(K, m * m, m * m)
     rhs = -C.reshape(K, m * m, 1)
+    cond = np.linalg.cond(L) if want_cond else None
     try:
-        return np.linalg.solve(L, rhs).reshape(K, m, m)
+        return np.linalg.solve(L, rhs).reshape(K, m, m), cond
     except np.linalg.LinAlgError:  # some frequency singular: solve one by one
         out = np.full((K, m * m, 1), np.nan, dtype=complex)
         for j in range(K):
@@ -135,7 +155,7 @@ def _lyap_kron(Ac, C) -> np.ndarray:
                 out[j] = np.linalg.solve(L[j], rhs[j])
             except np.linalg.LinAlgError:
                 pass
-        return out.reshape(K, m, m)
+        return out.reshape(K, m, m), cond
 
 
 def _hamiltonian_matrix(A, B, Q, S) -> np.ndarray:
