@@ -95,6 +95,19 @@ class CirculantDesignResult:
         Residuals and self-checks (worst over frequencies); route numbers.
     verification : str
         ``"structure"`` or ``"full"``.
+    symbols, gains, hats
+        What the controller and the evaluations are built from: the plant's normalized
+        symbols (:class:`~.symbols.RingSymbols`), the controller's
+        (:class:`ControllerSymbols`, also ``controller_symbols()``) and X̂, Û, Ŷ, V̂, Ṽ̂ on
+        the support (``hats["index"]``: the support's indices among ``frequencies``).
+
+    Examples
+    --------
+    >>> import patterngen as pg
+    >>> from patterngen.circulant import mass_spring_ring
+    >>> res = pg.design(mass_spring_ring(6), pg.travelling_wave(6, 1.0))
+    >>> res.X.shape, res.K_hat.shape, res.controller.nstates
+    ((12, 2), (4, 1, 2), 14)
     """
 
     plant: CirculantPlant
