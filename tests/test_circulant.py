@@ -351,6 +351,12 @@ def test_an_ill_posed_pattern_is_refused_like_the_dense_route_refuses_it():
 
 
 # -- scale ------------------------------------------------------------------------------
+def test_a_ring_that_cannot_fit_is_refused_up_front():
+    ring = mass_spring_ring(10**10)  # the blocks are O(1): the ring itself is cheap
+    with pytest.raises(pg.DimensionError, match="GiB of memory"):
+        pg.design(ring, pg.TargetPattern([[0.0, 1.0], [-1.0, 0.0]]))
+
+
 def test_a_large_ring_is_verified_without_dense_matrices():
     N = 3000  # n + r = 6002 > CONTROLLER_MAX_N: nothing dense is formed
     ring = mass_spring_ring(N)

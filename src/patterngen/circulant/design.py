@@ -116,6 +116,27 @@ def _check_call(plant, pattern, method, verify, xu, options):
         raise TimebaseError("the circulant route is continuous-time only (pattern.dt = 0)")
 
 
+def _check_memory(plant) -> None:
+    """Refuse up front a ring whose design cannot fit: about 64·s² bytes per represented
+    frequency, s the sum of the agent sizes (measured: 1.9 GB resident at N = 10⁶ with
+    m = 2, s = 9, i.e. 3.8 kB per frequency; the estimate 5.2 kB)."""
+    s = sum(plant.agent_sizes.values())
+    need = 64 * s * s * (plant.N // 2 + 1)
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            have = next(
+                int(line.split()[1]) * 1024 for line in f if line.startswith("MemAvailable:")
+            )
+    except (OSError, StopIteration, ValueError):
+        return
+    if need > have:
+        raise DimensionError(
+            f"the design of a ring of N = {plant.N} agents (agent sizes {plant.agent_sizes}) "
+            f"would need about {need / 2**30:.1f} GiB of memory; this machine has "
+            f"{have / 2**30:.1f} GiB available"
+        )
+
+
 def _named_failure(sym, sol, which: str):
     """Raise the assumption that explains a failed frequency, else a RiccatiError."""
     bad = np.flatnonzero(sol.failed)
@@ -183,7 +204,8 @@ def design_circulant(
     ((1,), (16, 2))
     """
     _check_call(plant, pattern, method, verify, xu, options)
-    X, U = check_inputs(plant, pattern, X, U)  # before any work
+    _check_memory(plant)  # before any work
+    X, U = check_inputs(plant, pattern, X, U)
     N, r, Lam = plant.N, pattern.r, pattern.Lam
     sym = ring_symbols(plant)  # RankDeficiencyError for a singular ring, naming k
     w, K_ = sym.weight, len(sym.k)
