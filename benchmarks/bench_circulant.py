@@ -10,8 +10,9 @@ is pinned to one thread (threadpoolctl). Every ratio t(N) / t(10³) is measured 
 side in this process, the two designs alternating (order flipped every repetition): the
 median and, in brackets, the smallest and largest ratio. The peak memory is the largest
 traced allocation of one design (numpy reports its buffers to tracemalloc). The dense
-route ``pg.design(ring.dense(), wave)`` runs for N ≤ ``DENSE_MAX`` within a time budget,
-on the same rings, and its cost is compared with the circulant one.
+route ``pg.design(ring.dense(), wave)`` runs on the same small rings (``DENSE_SIZES``, a size
+skipped when n³ predicts more than ``DENSE_BUDGET`` seconds), once each after a warm-up,
+beside the circulant design (the best of three), and the two costs are compared.
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ def table(sizes=SIZES, dense_sizes=DENSE_SIZES, reps: int = 3):
             seconds = timed(lambda dense=dense, wave=wave: pg.design(dense, wave))
             d = pg.design(dense, wave)
             c = pg.design(ring, wave)
-            circ = timed(lambda ring=ring, wave=wave: pg.design(ring, wave))
+            circ = min(timed(lambda ring=ring, wave=wave: pg.design(ring, wave)) for _ in range(3))
             rows.append({
                 "route": "dense", "N": N, "n": 2 * N, "seconds": seconds, "circulant": circ,
                 "cost_gap": abs(d.cost - c.cost) / d.cost, "accuracy": d.accuracy,
