@@ -12,6 +12,7 @@ from .analysis import (
     closed_loop,
     transient_cost,
 )
+from .circulant import CirculantDesignResult, CirculantPlant, travelling_wave
 from .design import DesignResult, baseline, design, varrho
 from .errors import (
     AssumptionError,
@@ -77,6 +78,8 @@ __all__ = [
     "AdmissibilityReport",
     "AssumptionError",
     "AssumptionReport",
+    "CirculantDesignResult",
+    "CirculantPlant",
     "DesignResult",
     "DetectabilityError",
     "DimensionError",
@@ -116,5 +119,6 @@ __all__ = [
     "solve_regulator",
     "sweep",
     "transient_cost",
+    "travelling_wave",
     "varrho",
 ]
