@@ -15,7 +15,9 @@ the controller can be made.
 import matplotlib.pyplot as plt
 
 import patterngen as pg
-from patterngen.circulant import figures, mass_spring_ring, showcase
+from patterngen.circulant import mass_spring_ring
+from patterngen.reproduce.ring import data as showcase
+from patterngen.reproduce.ring import figures
 
 N = 10_000
 ring = mass_spring_ring(N)  # m q̈_i = −c q̇_i − k(2q_i − q_{i−1} − q_{i+1}) + u_i + d_i

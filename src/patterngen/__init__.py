@@ -5,6 +5,7 @@ IEEE Transactions on Automatic Control, doi:10.1109/TAC.2023.3326866.
 """
 
 from . import errors
+from ._version import __version__
 from .analysis import (
     AdmissibilityReport,
     TransientCost,
@@ -42,8 +43,6 @@ from .problem.regulator import (
     solve_dual_regulator,
     solve_regulator,
 )
-
-__version__ = "0.1.0"
 
 # Module paths that the 0.1 documentation named, before the modules moved into their
 # rooms (problem/, io/): the same module objects under their old names, so that

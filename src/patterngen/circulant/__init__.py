@@ -8,14 +8,15 @@
 * :func:`ring_cost` — the exact transient cost of a block-circulant (48) through the
   transform (:mod:`.evaluate`); :func:`locality` — gain decay and truncated controllers;
 * :func:`simulate_ring` — the closed loop simulated through the same transform;
-* :mod:`.showcase` and :mod:`.figures` — ``patterngen demo formation --ring N``.
+* the showcase ``patterngen demo formation --ring N`` lives in :mod:`patterngen.reproduce.ring`.
 
 Heterogeneous agents (different masses, gains or couplings along the ring) are not
 circulant: they stay on the dense route, ``pg.design(GeneralizedPlant(...), pattern)``;
 :meth:`CirculantPlant.from_dense` says which block breaks the symmetry.
 
 Imports flow one way: ``dft → plant → symbols → riccati, assumptions, regulator, vtilde →
-evaluate, accuracy → result → design → locality, simulate → showcase → figures``.
+evaluate, accuracy → result → design → locality, simulate``; nothing here imports
+:mod:`patterngen.design`, which dispatches a CirculantPlant to :func:`design_circulant`.
 """
 
 from .design import design_circulant

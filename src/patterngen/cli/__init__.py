@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..analysis import transient_cost
 from ..design import METHODS, DesignResult, baseline, design
 from ..design.baselines import KINDS as BASELINES

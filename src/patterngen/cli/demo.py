@@ -273,7 +273,7 @@ RING_FILES = (
 
 
 def demo_ring(out: Path, agents: int, *, given=()) -> int:
-    """``patterngen demo formation --ring N``: :mod:`patterngen.circulant.showcase`."""
+    """``patterngen demo formation --ring N``: :mod:`patterngen.reproduce.ring`."""
     start = time.perf_counter()
     if given:
         raise UsageError(f"{', '.join(given)} do not apply to 'demo formation --ring N'")
@@ -284,8 +284,8 @@ def demo_ring(out: Path, agents: int, *, given=()) -> int:
     def say(message: str) -> None:
         print(f"[{time.perf_counter() - start:5.1f} s] {message}", file=sys.stderr, flush=True)
 
-    from ..circulant import showcase
-    from ..circulant.figures import figures
+    from ..reproduce.ring import data as showcase
+    from ..reproduce.ring.figures import figures
 
     demo = showcase.run(agents, log=say)
     say("drawing the figures")

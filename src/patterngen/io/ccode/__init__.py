@@ -223,7 +223,7 @@ def _names(names, real: Realization) -> dict[str, list[str]]:
 
 def _render(real, name, header_file, c_type, hopf, names):
     """The two texts, checked: every printed matrix reads back as the exported one."""
-    from ... import __version__
+    from ..._version import __version__
 
     mats = {"A": real.A, "B": real.B, "C": real.C, "D": real.D}
     if c_type == "float":

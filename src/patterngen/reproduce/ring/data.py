@@ -28,12 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..design import design
-from .locality import LocalityReport, locality
-from .plant import travelling_wave
-from .result import CirculantDesignResult
-from .ring import mass_spring_ring
-from .simulate import RingSimulation, agent_impulse, simulate_ring
+from ...circulant.locality import LocalityReport, locality
+from ...circulant.plant import travelling_wave
+from ...circulant.result import CirculantDesignResult
+from ...circulant.ring import mass_spring_ring
+from ...circulant.simulate import RingSimulation, agent_impulse, simulate_ring
+from ...design import design
 
 __all__ = ["RingShowcase", "rephasing", "run", "summary"]
 

@@ -11,8 +11,8 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from .. import plotting as pc
-from .showcase import RingShowcase, rephasing
+from ... import plotting as pc
+from .data import RingShowcase, rephasing
 
 __all__ = ["figures", "locality_figure", "rephasing_figure", "scaling_figure", "wave_figure"]
 
