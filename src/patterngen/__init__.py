@@ -12,7 +12,8 @@ from .analysis import (
     closed_loop,
     transient_cost,
 )
-from .design import DesignResult, baseline, design, varrho
+from .design import DesignResult, baseline, design, robust_tradeoff, uncertainty_directions, varrho
+from .design.robust import RobustnessReport, TradeoffCurve
 from .discretize import c2d
 from .errors import (
     AssumptionError,
@@ -25,6 +26,7 @@ from .errors import (
     RegulatorEquationError,
     RegulatorInfeasibleError,
     RiccatiError,
+    RobustnessError,
     StabilizabilityError,
     TimebaseError,
     VerificationError,
@@ -60,11 +62,14 @@ __all__ = [
     "RegulatorInfeasibleError",
     "RegulatorSolutionSet",
     "RiccatiError",
+    "RobustnessError",
+    "RobustnessReport",
     "RobustnessResult",
     "StabilizabilityError",
     "SweepResult",
     "TargetPattern",
     "TimebaseError",
+    "TradeoffCurve",
     "TransientCost",
     "VerificationError",
     "baseline",
@@ -80,10 +85,12 @@ __all__ = [
     "oscillation",
     "ramp",
     "regulator_residual",
+    "robust_tradeoff",
     "robustness",
     "solve_dual_regulator",
     "solve_regulator",
     "sweep",
     "transient_cost",
+    "uncertainty_directions",
     "varrho",
 ]

@@ -32,6 +32,7 @@ __all__ = [
     "RegulatorInfeasibleError",
     "RiccatiError",
     "RiccatiFallbackWarning",
+    "RobustnessError",
     "SchedulerError",
     "SerialFallbackWarning",
     "SimulationError",
@@ -134,6 +135,13 @@ class RegulatorInfeasibleError(PatterngenError, ValueError):
     def __init__(self, message: str, *, residual: float) -> None:
         super().__init__(message)
         self.residual = residual
+
+
+class RobustnessError(PatterngenError, ValueError):
+    """A robust design (``robust_to=``) cannot be made: more independent first-order
+    invariance constraints than free parameters of (25), or a malformed uncertainty
+    direction (unknown key, a direction that is zero). The message names the counts or
+    the direction and what would help."""
 
 
 class AdmissibilityError(PatterngenError, ValueError):

@@ -19,6 +19,7 @@ from .memory import check_memory
 from .problem1 import design_problem1
 from .result import DesignResult
 from .riccati import design_riccati, varrho
+from .robust import robust_tradeoff, uncertainty_directions, validate_directions
 from .state_feedback import design_state_feedback
 
 __all__ = [
@@ -28,6 +29,8 @@ __all__ = [
     "choose_method",
     "design",
     "design_discrete",
+    "robust_tradeoff",
+    "uncertainty_directions",
     "varrho",
 ]
 
@@ -91,6 +94,8 @@ def design(
     method: str = "auto",
     verify: str = "structure",
     xu: str = "min-norm",
+    robust_to=None,
+    robust_weight=None,
     **options,
 ) -> DesignResult:
     """Design the optimal pattern-generation controller for ``plant`` and ``pattern``.
@@ -128,6 +133,17 @@ def design(
         with Π (:mod:`patterngen.design.problem1`; Riccati route only; options
         ``starts``, ``seed``); the result's ``xu`` reports the search, and it is always
         verified in full.
+    robust_to : sequence of mapping, optional
+        Uncertainty directions, each ``{"A": δA, "B2": δB2, "C2": δC2}`` (any subset of
+        the keys; e.g. from :func:`patterngen.uncertainty_directions`): the design is the
+        least-cost one whose pattern modes do not move to first order along each
+        (:mod:`patterngen.design.robust`: semisimple modes then move at O(ε²), a Jordan
+        block of size m at O(ε^{2/m})); ``result.robustness`` reports the drifts, robust
+        and nominal, and the price. Theorem 2 routes only (continuous, sampled-data,
+        ``xu="optimal"``). Empty or None: the nominal design, bit for bit.
+    robust_weight : float, optional
+        Instead of imposing the equations, minimize ``γ + μ Σ(drift)²`` with μ this
+        weight (a trade-off; :func:`patterngen.robust_tradeoff` sweeps it).
     verify : {"structure", "full"}
         ``"structure"`` checks every equation residual, the closed-loop spectrum
         eig(A + B2𝒦) ∪ eig(Λ) ∪ eig(A + 𝓕C2) and the cost through the Gramians of
@@ -152,6 +168,8 @@ def design(
         If (9) has no solution for Π.
     RiccatiError, VerificationError
         If a Riccati equation has no verified stabilizing solution or a self-check fails.
+    RobustnessError
+        ``robust_to`` leaves no free parameter of (25), or a direction is malformed.
 
     Examples
     --------
@@ -170,6 +188,7 @@ def design(
     check_memory(plant, pattern)  # refuse up front what cannot fit
     if xu not in ("min-norm", "optimal"):
         raise ValueError(f"xu should be 'min-norm' or 'optimal', got {xu!r}")
+    robust = _robust_options(plant, robust_to, robust_weight)  # {} without: bit for bit
     if getattr(plant, "discrete", False):
         if method not in ("auto", "riccati"):
             require_continuous(plant, f"{method!r} route ({_THEOREM[method]})")
@@ -181,7 +200,7 @@ def design(
         stray = sorted(set(options) - {"riccati_backend"})
         if stray:
             raise ValueError(f"option(s) {stray} do not apply to the discrete Theorem 2 route")
-        return design_discrete(plant, pattern, X, U, verify=verify, **options)
+        return design_discrete(plant, pattern, X, U, verify=verify, **options, **robust)
     if xu == "optimal" and X is None and U is None:
         chosen = choose_method(plant) if method == "auto" else method
         if chosen != "riccati":
@@ -192,7 +211,7 @@ def design(
         stray = sorted(set(options) - {"riccati_backend", "starts", "max_starts", "seed"})
         if stray:
             raise ValueError(f"option(s) {stray} do not apply to xu='optimal'")
-        return design_problem1(plant, pattern, **options)
+        return design_problem1(plant, pattern, **options, **robust)
     if method == "auto":
         check_types(plant, pattern)
         method = choose_method(plant)
@@ -202,4 +221,27 @@ def design(
                 f"option(s) {stray} do not apply to the {method!r} route, which "
                 "method='auto' chose for this plant; pass method= explicitly"
             )
-    return _ROUTES[method](plant, pattern, X, U, verify=verify, **options)
+    if robust and method != "riccati":
+        raise ValueError(
+            f"the {method!r} route ({_THEOREM[method]}) does not take robust_to; robust "
+            "designs are Theorem 2's (method='riccati', continuous or sampled-data, or "
+            "xu='optimal')"
+        )
+    return _ROUTES[method](plant, pattern, X, U, verify=verify, **options, **robust)
+
+
+def _robust_options(plant, robust_to, robust_weight) -> dict:
+    """``{"robust_to": ..., "robust_weight": ...}`` validated up front, or ``{}`` when no
+    direction and no weight is given (then every route runs exactly as without them)."""
+    if robust_weight is None and (robust_to is None or _no_entries(robust_to)):
+        return {}
+    if robust_to is not None and not _no_entries(robust_to):
+        robust_to = validate_directions(plant, robust_to)  # one-line errors, before any work
+    return {"robust_to": robust_to, "robust_weight": robust_weight}
+
+
+def _no_entries(robust_to) -> bool:
+    try:
+        return not isinstance(robust_to, dict) and len(robust_to) == 0
+    except TypeError:
+        return False

@@ -52,7 +52,14 @@ COST_RTOL = 1e-6
 
 
 def baseline(
-    plant, pattern, X=None, U=None, *, kind: str = "regulator", verify: str = "structure"
+    plant,
+    pattern,
+    X=None,
+    U=None,
+    *,
+    kind: str = "regulator",
+    verify: str = "structure",
+    robust_to=None,
 ) -> DesignResult:
     """A baseline controller of the form (48): ``kind`` is ``"regulator"`` or ``"separation"``.
 
@@ -70,6 +77,9 @@ def baseline(
         Accepted for symmetry with :func:`patterngen.design`; a baseline is always
         evaluated by :func:`~patterngen.transient_cost` and cross-checked with ϱ(Y, V),
         so ``result.verification`` is ``"full"``.
+    robust_to : None
+        Not taken (a ValueError otherwise): a baseline's (Y, V) is fixed; robust designs
+        are Theorem 2's (``pg.design(..., robust_to=...)``).
 
     Returns
     -------
@@ -96,6 +106,11 @@ def baseline(
     (True, 'regulator')
     """
     check_types(plant, pattern)
+    if robust_to is not None:
+        raise ValueError(
+            f"the {kind!r} baseline does not take robust_to (its (Y, V) is fixed); robust "
+            "designs are Theorem 2's: pg.design(..., robust_to=...)"
+        )
     require_continuous(plant, "baseline route")
     if kind not in KINDS:
         raise ValueError(f"unknown baseline kind {kind!r}; choose one of {tuple(KINDS)}")

@@ -84,6 +84,8 @@ from .controller import controller_48
 from .discrete_h2 import dare_pair, varrho_d
 from .discrete_ls import DiscreteLeastSquares
 from .result import DesignResult
+from .robust.report import robustness_report
+from .robust.solve import robust_problem
 
 __all__ = ["design_discrete"]
 
@@ -107,6 +109,8 @@ def design_discrete(
     *,
     verify: str = "structure",
     riccati_backend: str = "auto",
+    robust_to=None,
+    robust_weight=None,
 ) -> DesignResult:
     """The discrete Theorem 2 for a regular discrete plant; see :func:`patterngen.design`.
 
@@ -122,6 +126,8 @@ def design_discrete(
         ``"full"`` also evaluates the controller with the independent transient_cost.
     riccati_backend : {"auto", "scipy", "slicot"}
         The DARE back end (:func:`patterngen.linalg.dare.dare`).
+    robust_to, robust_weight :
+        As for :func:`patterngen.design` (:mod:`patterngen.design.robust`).
 
     Returns
     -------
@@ -172,7 +178,11 @@ def design_discrete(
         p.A, p.B1, p.B2, p.C2, p.D2, pattern.Lam, pair.P, pair.K_n, pair.lqr.R_tilde,
         pair.Q, pair.F_n,
     )  # fmt: skip
-    sol = ls.solve(X, Un)
+    robust = robust_problem(plant, pattern, form, robust_to, robust_weight)
+    if robust is None:
+        sol = ls.solve(X, Un)
+    else:  # the least squares over (25) ∩ the invariance equations (design/robust)
+        sol, robust_info = robust.solve(ls, X, Un)
     Y = sol.Y
     Vn = Y @ pair.F_n - sol.Vtilde  # Ṽ = Y𝓕 − V (SPEC-NOTES §3)
     primal, dual = varrho_d(p, X, Un, Y, Vn, sol.D, pair.P, pair.Q)
@@ -201,6 +211,10 @@ def design_discrete(
         if fragile
         else ""
     )
+    robustness = None
+    if robust is not None:  # the drift recomputed from (Y, V), checked (robust/report.py)
+        robustness = robustness_report(robust, robust_info, pair.F_n, pattern, X, U, Y, V, primal)
+        residuals["robust_drift"] = robustness.residual
     _check(residuals, why)
     controller = controller_48(plant, pattern, X, U, pair.K, pair.F, Vt, D=D)
     poles = np.concatenate(
@@ -254,6 +268,7 @@ def design_discrete(
         verification=verify,
         details=details,
         accuracy=float(accuracy),
+        robustness=robustness,
     )
 
 

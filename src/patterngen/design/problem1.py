@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 import scipy.optimize as so
@@ -56,6 +57,8 @@ from ..errors import ConditioningWarning, DimensionError, PatterngenError, Verif
 from ..regulator import regulator_residual
 from .result import DesignResult
 from .riccati import Theorem2Setup, design_at, prepare
+from .robust.problem1 import gamma_star_robust as _gamma_robust
+from .robust.solve import robust_problem
 
 __all__ = ["Problem1Report", "Problem1Start", "design_problem1", "gamma_star"]
 
@@ -172,12 +175,16 @@ def design_problem1(
     starts: int = STARTS,
     max_starts: int = MAX_STARTS,
     seed: int = 0,
+    robust_to=None,
+    robust_weight=None,
 ) -> DesignResult:
     """Theorem 2 at the optimal (X, U) of Problem 1 (``pg.design(..., xu="optimal")``).
 
     The returned design is always verified by the independent ``transient_cost``
     (``verification == "full"``); its ``xu`` field is the :class:`Problem1Report`.
-    Needs the pattern's Π and the plant's Cp (the solution set of (9) with Π).
+    Needs the pattern's Π and the plant's Cp (the solution set of (9) with Π). With
+    ``robust_to`` the search minimizes the robust γ*(X, U) with its constrained gradient
+    (:mod:`patterngen.design.robust.problem1`).
     """
     if not 1 <= starts <= max_starts:
         raise ValueError(f"need 1 ≤ starts ≤ max_starts, got starts={starts}, {max_starts=}")
@@ -187,17 +194,19 @@ def design_problem1(
             "needs the pattern's Π and the plant's Cp"
         )
     setup = prepare(plant, pattern, riccati_backend=riccati_backend, regulator=True)
+    robust = robust_problem(plant, pattern, setup.form, robust_to, robust_weight)
+    gamma = gamma_star if robust is None else partial(_gamma_robust, robust=robust)
     sol = setup.regulator.get()
     k = sol.dimension
     Xb, Ub = sol.X_basis, sol.U_basis
     scale = max(1.0, float(np.sqrt(np.sum(sol.X**2) + np.sum(sol.U**2))))
     R = RADIUS * scale
-    f0 = gamma_star(setup, sol.X, sol.U)[0]
+    f0 = gamma(setup, sol.X, sol.U)[0]
     unit = f0 if f0 > 0 else 1.0
 
     def fun(theta):
         X, U = sol.point(theta)
-        value, GX, GU = gamma_star(setup, X, U)
+        value, GX, GU = gamma(setup, X, U)
         grad = np.tensordot(Xb, GX, 2) + np.tensordot(Ub, GU, 2)
         return value / unit, grad / unit
 
@@ -237,7 +246,7 @@ def design_problem1(
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", ConditioningWarning)
-                result = design_at(setup, X, U, reg, verify="full")
+                result = design_at(setup, X, U, reg, verify="full", robust=robust)
         except PatterngenError as e:
             refused.append(f"end point at γ* = {run.cost:.6g}: {e}")
             continue

@@ -74,6 +74,10 @@ class DesignResult:
     xu : Problem1Report or None
         With ``xu="optimal"``: what the search over the solution set of (9) found
         (:class:`~patterngen.design.problem1.Problem1Report`); None otherwise.
+    robustness : RobustnessReport or None
+        With ``robust_to``: the first-order drift of the pattern modes along each
+        direction, robust and nominal, and the price of robustness
+        (:class:`~patterngen.design.robust.RobustnessReport`); None otherwise.
     """
 
     plant: GeneralizedPlant
@@ -99,6 +103,7 @@ class DesignResult:
     details: Mapping[str, float] = field(default_factory=dict)
     accuracy: float = float("nan")
     xu: object | None = None
+    robustness: object | None = None
 
     def rho_o(self, w_o=None, *, x0=None, controller_state0=None) -> np.ndarray:
         """The steady-state coordinate ρ_o of (11) after an impulse ``w_o δ(t)``.
@@ -256,6 +261,8 @@ class DesignResult:
         ]
         if self.xu is not None:
             lines.append(self.xu.summary())
+        if self.robustness is not None:
+            lines.append(self.robustness.summary())
         return "\n".join(lines)
 
 

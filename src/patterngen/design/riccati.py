@@ -53,6 +53,8 @@ from .common import check_types, resolve_xu
 from .controller import controller_48
 from .h2 import RiccatiPair, riccati_pair_then, user_K
 from .result import DesignResult
+from .robust.report import robustness_report
+from .robust.solve import robust_problem
 from .vtilde import VtildeProblem, dual_part_after_kalman, varrho_normalized
 
 __all__ = ["Theorem2Setup", "design_at", "design_riccati", "prepare", "varrho"]
@@ -176,25 +178,34 @@ def design_riccati(
     *,
     verify: str = "structure",
     riccati_backend: str = "auto",
+    robust_to=None,
+    robust_weight=None,
 ) -> DesignResult:
     """Theorem 2 design for a regular plant; see :func:`patterngen.design` for the parameters."""
     if verify not in ("structure", "full"):
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
     solve = X is None and U is None
     setup = prepare(plant, pattern, riccati_backend=riccati_backend, regulator=solve)
+    robust = robust_problem(plant, pattern, setup.form, robust_to, robust_weight)
     X, U, reg = resolve_xu(plant, pattern, X, U, solved=setup.regulator)
-    return design_at(setup, X, U, reg, verify=verify)
+    return design_at(setup, X, U, reg, verify=verify, robust=robust)
 
 
-def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> DesignResult:
-    """The Theorem 2 design at a given solution (X, U) of (9), ``reg`` its residuals."""
+def design_at(
+    setup: Theorem2Setup, X, U, reg, *, verify: str = "structure", robust=None
+) -> DesignResult:
+    """The Theorem 2 design at a given solution (X, U) of (9), ``reg`` its residuals;
+    ``robust`` a :class:`~patterngen.design.robust.RobustProblem` (``robust_to``)."""
     plant, pattern, form, pair = setup.plant, setup.pattern, setup.form, setup.pair
     # 2(i): (A, [B2, −X]) is stabilizable because (A, B2) is (the verified 𝒦 of (47));
     # the regulator-equation part of 2(i) is ``reg``, checked by the caller.
     p, P, Q = form.plant, pair.P, pair.Q
     K, F = pair.K_n, pair.F_n  # 𝒦', 𝓕' (normalized signals)
     Un = setup.normalized_U(U)  # U' = S_u⁻¹U
-    sol = setup.vtilde.solve(X, Un)
+    if robust is None:
+        sol = setup.vtilde.solve(X, Un)
+    else:  # the least squares over (25) ∩ the invariance equations (design/robust)
+        sol, robust_info = robust.solve(setup.vtilde, X, Un)
     Y = sol.Y
     Vn = Y @ F - sol.Vtilde  # Ṽ = Y𝓕 − V (SPEC-NOTES §3)
     primal, dual = varrho_normalized(p.B1, p.C1, p.D1, p.D2, X, Un, Y, Vn, P, Q, K, F)
@@ -220,6 +231,10 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         if fragile
         else ""
     )
+    robustness = None
+    if robust is not None:  # the drift recomputed from (Y, V), checked (robust/report.py)
+        robustness = robustness_report(robust, robust_info, F, pattern, X, U, Y, V, primal)
+        residuals["robust_drift"] = robustness.residual
     _check(residuals, why)  # (25) and the optimality of Ṽ: refuse outright
     # the two expressions of ϱ and the least squares disagree on the LQG scale: rounding
     # (ill-conditioned 𝒫, 𝒬) or broken algebra; the independent check decides which
@@ -294,6 +309,7 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         verification=verify,
         details=details,
         accuracy=float(accuracy),
+        robustness=robustness,
     )
 
 
