@@ -132,6 +132,8 @@ def result_to_json(res: DesignResult) -> dict:
     out.update({k: float(v) for k, v in res.details.items()})
     if res.xu is not None:
         out["xu"] = _xu_json(res.xu)
+    if res.robustness is not None:
+        out["robustness"] = res.robustness.to_json()
     return out
 
 
@@ -171,10 +173,15 @@ def _cmd_design(args) -> int:
     fmt = None if args.save is None else format_of(args.save, "--save")  # before any work
     spec = load_spec(args.spec)
     plant, pattern, X, U = spec.plant, spec.pattern, spec.X, spec.U
+    robust = {"robust_to": spec.robust_to, "robust_weight": spec.robust_weight}
     if args.baseline is not None:
+        if spec.robust_to is not None:
+            raise UsageError(f"--baseline {args.baseline} does not take the SPEC's robust_to")
         res = baseline(plant, pattern, X=X, U=U, kind=args.baseline, verify=args.verify)
     else:
-        res = design(plant, pattern, X=X, U=U, method=args.method, verify=args.verify, xu=args.xu)
+        res = design(
+            plant, pattern, X=X, U=U, method=args.method, verify=args.verify, xu=args.xu, **robust
+        )
     if fmt is not None:
         try:
             write_atomic(Path(args.save), design_to_bytes(res, fmt))

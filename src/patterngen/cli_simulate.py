@@ -132,7 +132,10 @@ def cmd_simulate(args) -> int:
     out = Path(args.out)
     prepare_out(out)
     if args.controller is None:
-        res = design(plant, pattern, X=spec.X, U=spec.U)
+        res = design(
+            plant, pattern, X=spec.X, U=spec.U, robust_to=spec.robust_to,
+            robust_weight=spec.robust_weight,
+        )  # fmt: skip
         controller, X, where = res.controller, res.X, "the optimal design of SPEC"
         print(f"note: no --controller: simulating {where} (γ* = {res.cost:.6g})", file=sys.stderr)
     else:

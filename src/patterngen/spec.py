@@ -13,7 +13,10 @@ and the pattern as ``Lam`` (with ``Pi`` optional) or by name, ``pattern = {kind 
 :mod:`patterngen.spec_patterns`), plus either ``X, U`` or ``Cp`` (with ``Pi`` or a
 ``pattern`` that has one; ``Dp`` optional). The optional key ``dt`` (python-control's
 meaning: a sampling period > 0, or ``true``) makes the plant and the pattern
-discrete-time; it is 0 (continuous) when absent. ``Lam`` is then the discrete Λ itself; a
+discrete-time; it is 0 (continuous) when absent. The optional ``robust_to`` (a list of
+tables with keys ``A``, ``B2``, ``C2`` and optionally ``name``: uncertainty directions,
+:mod:`patterngen.design.robust`) and ``robust_weight`` (a number ≥ 0) make the design
+robust. ``Lam`` is then the discrete Λ itself; a
 named pattern is the continuous one sampled, Λ_d = e^{ΛT} (as :func:`patterngen.c2d`
 does), which needs a numeric ``dt``. Reading files is the command line's job; this
 module turns the mapping it read into validated objects, and every problem into one-line
@@ -42,7 +45,7 @@ GENERALIZED_KEYS = ("A", "B1", "B2", "C1", "D1", "C2", "D2")
 LQG_REQUIRED = ("A", "B", "C", "Q", "R", "QN", "RN")
 LQG_KEYS = (*LQG_REQUIRED, "N", "G", "NN")
 #: Keys shared by both forms.
-COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U", "pattern", "dt")
+COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U", "pattern", "dt", "robust_to", "robust_weight")
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +62,9 @@ class Spec:
         ``"generalized"`` or ``"lqg"``: how the spec gave the plant.
     source : str
         Where the spec came from, for messages.
+    robust_to : tuple of Direction or None
+        The uncertainty directions of ``robust_to``, validated against the plant.
+    robust_weight : float or None
     """
 
     plant: GeneralizedPlant
@@ -67,6 +73,8 @@ class Spec:
     U: np.ndarray | None
     form: str
     source: str = "SPEC"
+    robust_to: tuple | None = None
+    robust_weight: float | None = None
 
 
 def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
@@ -142,7 +150,26 @@ def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
         )
     else:
         plant = GeneralizedPlant(**{k: data[k] for k in GENERALIZED_KEYS}, **extra)
-    return Spec(plant, pattern, data.get("X"), data.get("U"), form, source)
+    robust = _robust(plant, data, source)
+    return Spec(plant, pattern, data.get("X"), data.get("U"), form, source, *robust)
+
+
+def _robust(plant, data, source: str):
+    """``(robust_to, robust_weight)`` of a spec, validated (one-line errors)."""
+    from .design.robust.directions import validate_directions
+
+    directions = data.get("robust_to")
+    if directions is not None:
+        directions = validate_directions(plant, directions, source=f"{source}: robust_to") or None
+    weight = data.get("robust_weight")
+    if weight is not None:
+        ok = isinstance(weight, (int, float)) and not isinstance(weight, bool)
+        if not ok or not weight >= 0:
+            raise DimensionError(f"{source}: robust_weight should be a number ≥ 0, got {weight!r}")
+        if directions is None:
+            raise DimensionError(f"{source}: robust_weight needs robust_to (the directions)")
+        weight = float(weight)
+    return directions, weight
 
 
 def _named_pattern(block, dt, source: str) -> TargetPattern:

@@ -278,13 +278,15 @@ def _design_point(task) -> SweepRow:
             built = apply(base, params, values)
         if isinstance(built, Mapping):
             built = spec_from_mapping(built, source=f"SPEC at {where}")
+        robust = {}
         if isinstance(built, Spec):
             plant, pattern, X, U = built.plant, built.pattern, built.X, built.U
+            robust = {"robust_to": built.robust_to, "robust_weight": built.robust_weight}
         else:
             plant, pattern, X, U = (*built, None, None)[:4]
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            res = design(plant, pattern, X=X, U=U, method=method, verify=verify)
+            res = design(plant, pattern, X=X, U=U, method=method, verify=verify, **robust)
     except Exception as e:
         return SweepRow(values, math.nan, "", math.nan, time.perf_counter() - t0, one_line(e))
     said = "; ".join(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))

@@ -30,7 +30,7 @@ import numpy as np
 __all__ = ["gamma_star_robust"]
 
 
-def gamma_star_robust(setup, robust, X, U) -> tuple[float, np.ndarray, np.ndarray]:
+def gamma_star_robust(setup, X, U, *, robust) -> tuple[float, np.ndarray, np.ndarray]:
     """Robust γ*(X, U) and its gradients ``(∂/∂X, ∂/∂U)`` in the user's signals."""
     vt, pair = setup.vtilde, setup.pair
     p = setup.form.plant

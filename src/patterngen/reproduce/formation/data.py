@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ...design import DesignResult, baseline, design
+from ...design import DesignResult, baseline, design, uncertainty_directions
 from ...design.h2 import riccati_pair
 from ...parallel import RobustnessResult, SweepResult, open_engine, robustness, sweep
 from ...simulate import Simulation, simulate_linear
@@ -125,6 +125,7 @@ class FormationDemo:
     sweep: SweepResult
     scaling: Scaling
     engine: str
+    robust: tuple | None = None  # (design robust_to every ∂/∂m_i, its RobustnessResult)
 
 
 def rephasing(f: fm.Formation, res: DesignResult, *, kick: float = 3.0) -> Rephasing:
@@ -234,6 +235,8 @@ def run(
     plant, pat, X, U = fm.linear_plant(f), fm.pattern(f), *fm.regulator_solution(f)
     say(f"designing for {agents} agents (n = {plant.n}): Theorem 2 and the two baselines")
     res = design(plant, pat, X=X, U=U, verify="full")
+    dirs = uncertainty_directions(functools.partial(_plant_with, f), np.asarray(f.masses))
+    robust_res = design(plant, pat, X=X, U=U, verify="full", robust_to=dirs)  # issue 19
     reg = baseline(plant, pat, X=X, U=U, kind="regulator")
     sep = baseline(plant, pat, X=X, U=U, kind="separation")
     say("simulating: an impulse on agent 0, then on agent N/2 mid-run")
@@ -252,6 +255,14 @@ def run(
             workers=0 if engine.client is None else None,
             seed=seed,
         )
+        rob_robust = robustness(
+            robust_res,
+            functools.partial(mass_sampler, f, spread),
+            samples,
+            engine.client,
+            workers=0 if engine.client is None else None,
+            seed=seed,
+        )
         sw = sweep(
             build,
             {"omega": omegas},
@@ -263,7 +274,7 @@ def run(
     sizes = tuple(N for N in SCALING_SIZES if N <= scaling_max)
     say(f"scaling table N = {sizes[0]} … {sizes[-1]} within {max(left, 0):.0f} s")
     sc = scaling(sizes, budget=max(left, 0.0), seed=seed, log=say)
-    return FormationDemo(f, res, reg, sep, rp, rob, sw, sc, where)
+    return FormationDemo(f, res, reg, sep, rp, rob, sw, sc, where, (robust_res, rob_robust))
 
 
 def summary(demo: FormationDemo) -> dict:
@@ -300,6 +311,9 @@ def summary(demo: FormationDemo) -> dict:
             "windows": [list(w) for w in rp.windows],
         },
         "robustness": demo.robustness.to_dict(),
+        "robust_design": None
+        if demo.robust is None
+        else _robust_row(*demo.robust, demo.robustness),
         "sweep": {
             "omega": [r.values[0] for r in demo.sweep.rows],
             "cost": [None if math.isnan(r.cost) else r.cost for r in demo.sweep.rows],
@@ -309,6 +323,26 @@ def summary(demo: FormationDemo) -> dict:
         "scaling_detail": list(demo.scaling.rows),
         "scaling_skipped": {str(k): v for k, v in demo.scaling.skipped.items()},
         "engine": demo.engine,
+    }
+
+
+def _plant_with(f, masses):
+    return fm.linear_plant(f.with_masses(masses))
+
+
+def _robust_row(res: DesignResult, rob: RobustnessResult, nominal: RobustnessResult) -> dict:
+    """The robust design (``robust_to`` every ∂/∂m_i) on the same sampled plants, and the
+    fraction of them whose pattern persists (pattern error < 5 %), robust and nominal."""
+
+    def persist(r):
+        return float(np.mean(np.array([s.pattern_error for s in r.samples]) < 0.05))
+
+    return {
+        "cost": res.cost,
+        "price": res.robustness.price,
+        "fraction_persistent": persist(rob),
+        "fraction_persistent_nominal": persist(nominal),
+        "robustness": rob.to_dict(),
     }
 
 
