@@ -12,11 +12,11 @@ from hypothesis import strategies as st
 import patterngen as pg
 from conftest import random_lam, random_plant, random_regular_plant, riccati_conditioned
 from patterngen.cli import main
-from patterngen.examples import double_integrator
 from patterngen.design.riccati import prepare
 from patterngen.design.robust import uncertainty_directions, validate_directions
 from patterngen.design.robust.problem1 import gamma_star_robust
 from patterngen.design.robust.solve import robust_problem
+from patterngen.examples import double_integrator
 from test_robust import (
     design_pair,
     independent_optimum,
@@ -63,7 +63,7 @@ def test_uncertainty_directions_exact_derivatives():
             C2=M["C2"], D2=[[1.0]],
         )  # fmt: skip
 
-    dm, dk = uncertainty_directions(plant_of, [m, k], names=["mass", "stiffness"])
+    dm, _ = uncertainty_directions(plant_of, [m, k], names=["mass", "stiffness"])
     assert (dm.name, dm.method) == ("mass", "central")
     np.testing.assert_allclose(dm["B2"], exact_m["B2"], atol=1e-9)
     (dscalar,) = uncertainty_directions(lambda mm: spring_mass({"m": mm, "k": k}), m)
@@ -86,7 +86,8 @@ def test_uncertainty_directions_refuse_a_parameter_outside_A_B2_C2():
     "entry, error, text",
     [
         ({"B1": [[1.0]]}, pg.RobustnessError, r"unknown key\(s\) \['B1'\]"),
-        ({"B2": [[1.0, 0.0]]}, pg.DimensionError, r"\['B2'\] has shape \(1, 2\), the plant's B2 is \(2, 1\)"),
+        ({"B2": [[1.0, 0.0]]}, pg.DimensionError,
+         r"\['B2'\] has shape \(1, 2\), the plant's B2 is \(2, 1\)"),
         ({"A": [[np.nan, 0.0], [0.0, 0.0]]}, pg.NonFiniteError, "non-finite"),
         ({"A": np.zeros((2, 2))}, pg.RobustnessError, "is zero in A, B2 and C2"),
         ("A", pg.RobustnessError, "should be a mapping"),
@@ -119,7 +120,9 @@ def spec_and_dirs(tmp_path, fmt):
 
 def _toml(spec):
     def mat(M):
-        return "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in row) + "]" for row in M) + "]"
+        return (
+            "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in row) + "]" for row in M) + "]"
+        )
 
     lines = [f"{k} = {mat(v)}" for k, v in spec.items() if k != "robust_to"]
     for d in spec["robust_to"]:
@@ -130,9 +133,9 @@ def _toml(spec):
 
 @pytest.mark.parametrize("fmt", ["json", "toml"])
 def test_spec_key_through_the_cli(tmp_path, capsys, fmt):
-    path, spec, (plant, pattern, X, U, dirs) = spec_and_dirs(tmp_path, fmt)
+    path, _, (plant, pattern, X, U, dirs) = spec_and_dirs(tmp_path, fmt)
     assert main(["design", str(path), "--json"]) == 0
-    out, err = capsys.readouterr()
+    out, _ = capsys.readouterr()
     data = json.loads(out)
     ref = pg.design(plant, pattern, X=X, U=U, robust_to=dirs)
     assert data["cost"] == pytest.approx(ref.cost, rel=1e-9)
@@ -141,7 +144,8 @@ def test_spec_key_through_the_cli(tmp_path, capsys, fmt):
     assert rob["robust"][0]["name"] == "delta" and rob["robust"][0]["drift"] < 1e-9
     assert rob["cost_nominal"] == pytest.approx(pg.design(plant, pattern, X=X, U=U).cost, rel=1e-9)
     assert main(["design", str(path)]) == 0  # the summary shows it
-    assert "robust to 1 direction(s)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "1 direction(s): 2 independent constraints" in out and "robust cost" in out
 
 
 @pytest.mark.parametrize(

@@ -214,7 +214,8 @@ def design_discrete(
     robustness = None
     if robust is not None:  # the drift recomputed from (Y, V), checked (robust/report.py)
         robustness = robustness_report(robust, robust_info, pair.F_n, pattern, X, U, Y, V, primal)
-        residuals["robust_drift"] = robustness.residual
+        if robustness.weight is None:  # imposed: the first-order drift is a residual
+            residuals["robust_drift"] = robustness.residual
     _check(residuals, why)
     controller = controller_48(plant, pattern, X, U, pair.K, pair.F, Vt, D=D)
     poles = np.concatenate(

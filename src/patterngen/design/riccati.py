@@ -234,7 +234,8 @@ def design_at(
     robustness = None
     if robust is not None:  # the drift recomputed from (Y, V), checked (robust/report.py)
         robustness = robustness_report(robust, robust_info, F, pattern, X, U, Y, V, primal)
-        residuals["robust_drift"] = robustness.residual
+        if robustness.weight is None:  # imposed: the first-order drift is a residual
+            residuals["robust_drift"] = robustness.residual
     _check(residuals, why)  # (25) and the optimality of Ṽ: refuse outright
     # the two expressions of ϱ and the least squares disagree on the LQG scale: rounding
     # (ill-conditioned 𝒫, 𝒬) or broken algebra; the independent check decides which

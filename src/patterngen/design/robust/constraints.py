@@ -228,7 +228,7 @@ def faddeev_leverrier(Lam) -> tuple[np.ndarray, np.ndarray]:
     Examples
     --------
     >>> B, c = faddeev_leverrier(np.array([[0.0, 2.0], [-2.0, 0.0]]))  # s² + 4
-    >>> c.tolist(), B[1].tolist()
+    >>> (c + 0.0).tolist(), B[1].tolist()
     ([4.0, 0.0], [[1.0, 0.0], [0.0, 1.0]])
     """
     Lam = np.asarray(Lam, dtype=float)

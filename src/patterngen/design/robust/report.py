@@ -50,7 +50,7 @@ class DirectionDrift:
         return float(np.max(np.abs(self.eigenvalue_drift), initial=0.0))
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class RobustnessReport:
     """What a robust design (``pg.design(..., robust_to=...)``) achieved, and its price.
 
@@ -99,33 +99,44 @@ class RobustnessReport:
         """cost / cost_nominal − 1, the relative price of robustness."""
         return self.cost / self.cost_nominal - 1.0 if self.cost_nominal > 0 else 0.0
 
+    def __repr__(self) -> str:
+        how = "constrained" if self.weight is None else f"robust_weight={self.weight:.4g}"
+        return (
+            f"RobustnessReport({len(self.robust)} direction(s), {how}, constraints="
+            f"{self.constraints}/{self.free_parameters}, cost={self.cost:.10g}, "
+            f"cost_nominal={self.cost_nominal:.10g}, residual={self.residual:.1e})"
+        )
+
+    def __str__(self) -> str:
+        return self.summary()
+
     def summary(self) -> str:
-        """Lines for :meth:`DesignResult.summary`."""
+        """Lines for :meth:`DesignResult.summary` (what ``print(report)`` shows)."""
         K = len(self.robust)
         if self.weight is None:
             orders = sorted({_order(o) for o in self.order[:, 1]})
-            how = (
-                f"{self.constraints} independent constraints ({self.equations} equations) of "
-                f"{self.free_parameters} free parameters of (25); modes move at "
-                f"{', '.join(orders)}"
-            )
+            lines = [
+                f"  robust to               {K} direction(s): {self.constraints} independent "
+                f"constraints ({self.equations} equations) of {self.free_parameters} free "
+                "parameters of (25)",
+                f"  pattern modes move at   {', '.join(orders)} along them",
+            ]
         else:
             total = np.hypot.reduce([d.drift for d in self.robust]) if K else 0.0
             nom = np.hypot.reduce([d.drift for d in self.nominal]) if K else 0.0
-            how = (
-                f"penalized, robust_weight = {self.weight:.4g}: √Σdrift² {total:.3g} "
-                f"(nominal {nom:.3g})"
-            )
-        lines = [
-            f"  robust to {K} direction(s) {how}",
+            lines = [
+                f"  robust to               {K} direction(s), penalized: robust_weight = "
+                f"{self.weight:.4g}, √Σdrift² {total:.3g} (nominal {nom:.3g})"
+            ]
+        lines += [
             f"  robust cost             {self.cost:.10g} against the nominal optimum "
-            f"{self.cost_nominal:.10g} (price {100 * self.price:+.3g} %)",
+            f"{self.cost_nominal:.10g} ({_price(self.price)})",
         ]
+        lines.append(
+            "  first-order drift       √Σ(dλ/dθ)² per unit of each parameter, robust / nominal:"
+        )
         for rob, nom in zip(self.robust, self.nominal, strict=True):
-            lines.append(
-                f"  drift along {rob.name:<11s} robust {rob.drift:.2e}, nominal {nom.drift:.2e} "
-                f"(√Σ first-order drift², per unit of the parameter)"
-            )
+            lines.append(f"    {rob.name:<21s} {rob.drift:.2e} / {nom.drift:.2e}")
         return "\n".join(lines)
 
     def to_json(self) -> dict:
@@ -159,8 +170,16 @@ class RobustnessReport:
         }
 
 
+def _price(price: float) -> str:
+    return f"{1 + price:.3g}× the nominal" if price >= 1 else f"price {100 * price:+.3g} %"
+
+
 def _order(p: float) -> str:
-    return "O(ε²)" if p == 2.0 else "O(ε)" if p == 1.0 else f"O(ε^{p:.3g})"
+    """The robust order's text: 2 for a semisimple eigenvalue, 2/m in a Jordan block."""
+    if p == 2.0:
+        return "O(ε²) (semisimple)"
+    m = round(2.0 / p)
+    return f"O(ε{'' if m == 2 else f'^(2/{m})'}) (a Jordan block of size {m})"
 
 
 def robustness_report(problem, info, F, pattern, X, U, Y, V, cost) -> RobustnessReport:

@@ -20,7 +20,7 @@ __all__ = ["TradeoffCurve", "robust_tradeoff"]
 DEFAULT_DECADES = np.linspace(-2.0, 4.0, 13)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class TradeoffCurve:
     """Cost against drift along ``robust_weight`` (:func:`robust_tradeoff`).
 
@@ -49,6 +49,12 @@ class TradeoffCurve:
     drift_nominal: float
     designs: tuple
     note: str = ""
+
+    def __repr__(self) -> str:
+        return (
+            f"TradeoffCurve({self.weights.size} points, cost {self.cost[0]:.6g} … "
+            f"{self.cost[-1]:.6g}, drift {self.drift[0]:.3g} … {self.drift[-1]:.3g})"
+        )
 
     def rows(self) -> list[dict]:
         """One dict per point: ``weight, cost, drift, largest``."""
