@@ -40,8 +40,8 @@ with ``A_cl(ε) X_cl(ε) = X_cl(ε) Λ(ε)``, normalized by ``Y_cl X_cl(ε) = I`
 
 (Another normalization changes Λ(ε) by a similarity I + O(ε), which leaves its
 eigenvalues and characteristic polynomial unchanged.) Nothing used the time base: the
-same holds for the discrete loop (|λ| ≥ 1 on Λ, < 1 elsewhere), with V from (25) whatever
-the direct term. B1, C1, D1, D2 do not appear in A_cl. ∎
+same holds for the discrete loop (eigenvalues of modulus ≥ 1 on Λ, < 1 elsewhere), with V
+from (25) whatever the direct term. B1, C1, D1, D2 do not appear in A_cl. ∎
 
 The formula was checked on random continuous and sampled-data designs (the direct term
 of (48d) up to ‖D‖ ≈ 1.8): the measured eigenvalues of the perturbed loop minus those of

@@ -36,7 +36,7 @@ def gamma_star_robust(setup, X, U, *, robust) -> tuple[float, np.ndarray, np.nda
     p = setup.form.plant
     P, Q, K, F = pair.P, pair.Q, pair.K_n, pair.F_n
     Un = setup.normalized_U(U)
-    sol, info = robust.solve(vt, X, Un)
+    sol, info = robust.solve(vt, X, Un, nominal=False)
     Y, Vt = sol.Y, sol.Vtilde
     Delta = Y @ (p.B1 + F @ p.D2) - Vt @ p.D2  # Δ = Y B_F − Ṽ D2 (vtilde.py)
     Bo = p.B1 - X @ Delta

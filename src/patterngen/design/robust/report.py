@@ -46,7 +46,7 @@ class DirectionDrift:
 
     @property
     def largest(self) -> float:
-        """max |eigenvalue_drift|."""
+        """The largest modulus in ``eigenvalue_drift``."""
         return float(np.max(np.abs(self.eigenvalue_drift), initial=0.0))
 
 

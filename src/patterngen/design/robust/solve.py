@@ -55,8 +55,8 @@ class RobustSolve:
 
     Attributes
     ----------
-    nominal : VtildeSolution or DiscreteSolution
-        The unconstrained optimum at the same (X, U).
+    nominal : VtildeSolution or DiscreteSolution or None
+        The unconstrained optimum at the same (X, U) (None when not asked for).
     free : int
         r·n_y, the free parameters of (25).
     equations : int
@@ -123,9 +123,10 @@ class RobustProblem:
             out[k] = np.einsum("gab,mba->gm", self.G, Db) * self.row_weight[:, None]
         return out
 
-    def solve(self, kernel, X, Un):
-        """``(solution, RobustSolve)``: the robust optimum in the kernel's solution type."""
-        nominal = kernel.solve(X, Un)
+    def solve(self, kernel, X, Un, *, nominal: bool = True):
+        """``(solution, RobustSolve)``: the robust optimum in the kernel's solution type;
+        ``nominal=False`` skips the nominal optimum (``RobustSolve.nominal`` is then None)."""
+        nominal = kernel.solve(X, Un) if nominal else None
         J, b, const = kernel.system(X, Un)
         Yb = kernel.Yb
         m = Yb.shape[0]

@@ -33,7 +33,7 @@ class TradeoffCurve:
     drift : (k,) ndarray
         √Σ(drift)² over every direction (what μ weighs).
     largest : (k,) ndarray
-        max |dλ/dε| over the directions and pattern eigenvalues.
+        ``max |dλ/dε|`` over the directions and pattern eigenvalues.
     cost_nominal, drift_nominal : float
         The nominal optimum (μ = 0) and its drift.
     designs : tuple of DesignResult
