@@ -145,7 +145,7 @@ the keys A, B2, C2 (perturbations of B1, C1, D1, D2 do not move the pattern mode
                 f"{where}: unknown key(s) {unknown}; a direction has the keys A, B2, C2 "
                 "(perturbations of B1, C1, D1, D2 do not move the pattern modes)"
             )
-        name = str(getattr(entry, "name", "") or entry.get("name", "") or where)
+        name = str(getattr(entry, "name", "") or entry.get("name", "") or f"robust_to[{k}]")
         mats = {key: _matrix(entry.get(key), f"{where}[{key!r}]", shapes[key]) for key in KEYS}
         if not any(np.any(M) for M in mats.values()):
             raise RobustnessError(
