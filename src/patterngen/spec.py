@@ -13,14 +13,15 @@ and the pattern as ``Lam`` (with ``Pi`` optional) or by name, ``pattern = {kind 
 :mod:`patterngen.spec_patterns`), plus either ``X, U`` or ``Cp`` (with ``Pi`` or a
 ``pattern`` that has one; ``Dp`` optional). The optional key ``dt`` (python-control's
 meaning: a sampling period > 0, or ``true``) makes the plant and the pattern
-discrete-time; it is 0 (continuous) when absent. The optional ``robust_to`` (a list of
-tables with keys ``A``, ``B2``, ``C2`` and optionally ``name``: uncertainty directions,
-:mod:`patterngen.design.robust`) and ``robust_weight`` (a number ≥ 0) make the design
-robust. ``Lam`` is then the discrete Λ itself; a
+discrete-time; it is 0 (continuous) when absent. ``Lam`` is then the discrete Λ itself; a
 named pattern is the continuous one sampled, Λ_d = e^{ΛT} (as :func:`patterngen.c2d`
 does), which needs a numeric ``dt``. Reading files is the command line's job; this
 module turns the mapping it read into validated objects, and every problem into one-line
 errors.
+
+The optional ``robust_to`` (a list of tables with keys ``A``, ``B2``, ``C2`` and
+optionally ``name``: uncertainty directions, :mod:`patterngen.design.robust`) and
+``robust_weight`` (a number ≥ 0) make the design robust.
 """
 
 from __future__ import annotations
