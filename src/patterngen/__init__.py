@@ -14,7 +14,8 @@ from .analysis import (
     transient_cost,
 )
 from .circulant import CirculantDesignResult, CirculantPlant, travelling_wave
-from .design import DesignResult, baseline, design, varrho
+from .design import DesignResult, baseline, design, uncertainty_directions, varrho
+from .design.theorem2.robust import RobustnessReport
 from .errors import (
     AssumptionError,
     DetectabilityError,
@@ -26,12 +27,14 @@ from .errors import (
     RegulatorEquationError,
     RegulatorInfeasibleError,
     RiccatiError,
+    RobustnessError,
     StabilizabilityError,
     TimebaseError,
     VerificationError,
 )
 from .io.ccode import export_c
 from .parallel import RobustnessResult, SweepResult, robustness, sweep
+from .parallel.tradeoff import TradeoffCurve, robust_tradeoff
 from .problem.discretize import c2d
 from .problem.pattern import TargetPattern, combine, constant, jordan, oscillation, ramp
 from .problem.plant import AssumptionReport, GeneralizedPlant
@@ -92,11 +95,14 @@ __all__ = [
     "RegulatorInfeasibleError",
     "RegulatorSolutionSet",
     "RiccatiError",
+    "RobustnessError",
+    "RobustnessReport",
     "RobustnessResult",
     "StabilizabilityError",
     "SweepResult",
     "TargetPattern",
     "TimebaseError",
+    "TradeoffCurve",
     "TransientCost",
     "VerificationError",
     "baseline",
@@ -113,11 +119,13 @@ __all__ = [
     "oscillation",
     "ramp",
     "regulator_residual",
+    "robust_tradeoff",
     "robustness",
     "solve_dual_regulator",
     "solve_regulator",
     "sweep",
     "transient_cost",
     "travelling_wave",
+    "uncertainty_directions",
     "varrho",
 ]

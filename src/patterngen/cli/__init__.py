@@ -134,6 +134,8 @@ def result_to_json(res: DesignResult) -> dict:
     out.update({k: float(v) for k, v in res.details.items()})
     if res.xu is not None:
         out["xu"] = _xu_json(res.xu)
+    if res.robustness is not None:
+        out["robustness"] = res.robustness.to_json()
     return out
 
 
@@ -176,10 +178,15 @@ def _cmd_design(args) -> int:
     plant, pattern, X, U = spec.plant, spec.pattern, spec.X, spec.U
     if c_export:
         require_sampled(plant)  # a continuous spec is refused before it is designed
+    robust = {"robust_to": spec.robust_to, "robust_weight": spec.robust_weight}
     if args.baseline is not None:
+        if spec.robust_to is not None:
+            raise UsageError(f"--baseline {args.baseline} does not take the SPEC's robust_to")
         res = baseline(plant, pattern, X=X, U=U, kind=args.baseline, verify=args.verify)
     else:
-        res = design(plant, pattern, X=X, U=U, method=args.method, verify=args.verify, xu=args.xu)
+        res = design(
+            plant, pattern, X=X, U=U, method=args.method, verify=args.verify, xu=args.xu, **robust
+        )
     if c_export:
         written = write_c(args, res, spec)
     elif fmt is not None:

@@ -19,6 +19,10 @@ does), which needs a numeric ``dt``. The optional ``y_names`` and ``u_names`` (l
 n_y and n_u strings) name the measurements and inputs, e.g. in an exported C header.
 Reading files is the command line's job; this module turns the mapping it read into
 validated objects, and every problem into one-line errors.
+
+The optional ``robust_to`` (a list of tables with keys ``A``, ``B2``, ``C2`` and
+optionally ``name``: uncertainty directions, :mod:`patterngen.design.theorem2.robust`) and
+``robust_weight`` (a number ≥ 0) make the design robust.
 """
 
 from __future__ import annotations
@@ -43,7 +47,10 @@ GENERALIZED_KEYS = ("A", "B1", "B2", "C1", "D1", "C2", "D2")
 LQG_REQUIRED = ("A", "B", "C", "Q", "R", "QN", "RN")
 LQG_KEYS = (*LQG_REQUIRED, "N", "G", "NN")
 #: Keys shared by both forms.
-COMMON_KEYS = ("Cp", "Dp", "Lam", "Pi", "X", "U", "pattern", "dt", "y_names", "u_names")
+COMMON_KEYS = (
+    "Cp", "Dp", "Lam", "Pi", "X", "U", "pattern", "dt", "y_names", "u_names", "robust_to",
+    "robust_weight",
+)  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +69,9 @@ class Spec:
         Where the spec came from, for messages.
     y_names, u_names : tuple of str or None
         The names of the measurements y[k] and inputs u[l], when the spec gives them.
+    robust_to : tuple of Direction or None
+        The uncertainty directions of ``robust_to``, validated against the plant.
+    robust_weight : float or None
     """
 
     plant: GeneralizedPlant
@@ -72,6 +82,8 @@ class Spec:
     source: str = "SPEC"
     y_names: tuple[str, ...] | None = None
     u_names: tuple[str, ...] | None = None
+    robust_to: tuple | None = None
+    robust_weight: float | None = None
 
 
 def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
@@ -151,7 +163,11 @@ def spec_from_mapping(data: Mapping, source: str = "SPEC") -> Spec:
         key: _names(data.get(key), count, f"{source}: {key}")
         for key, count in (("y_names", plant.n_y), ("u_names", plant.n_u))
     }
-    return Spec(plant, pattern, data.get("X"), data.get("U"), form, source, **names)
+    robust_to, robust_weight = _robust(plant, data, source)
+    return Spec(
+        plant, pattern, data.get("X"), data.get("U"), form, source, **names,
+        robust_to=robust_to, robust_weight=robust_weight,
+    )  # fmt: skip
 
 
 def _names(value, count: int, where: str) -> tuple[str, ...] | None:
@@ -166,6 +182,24 @@ def _names(value, count: int, where: str) -> tuple[str, ...] | None:
     if len(value) != count:
         raise DimensionError(f"{where} has {len(value)} names, the plant has {count} signals")
     return tuple(value)
+
+
+def _robust(plant, data, source: str):
+    """``(robust_to, robust_weight)`` of a spec, validated (one-line errors)."""
+    from ..problem.uncertainty import validate_directions
+
+    directions = data.get("robust_to")
+    if directions is not None:
+        directions = validate_directions(plant, directions, source=f"{source}: robust_to") or None
+    weight = data.get("robust_weight")
+    if weight is not None:
+        ok = isinstance(weight, (int, float)) and not isinstance(weight, bool)
+        if not ok or not weight >= 0:
+            raise DimensionError(f"{source}: robust_weight should be a number ≥ 0, got {weight!r}")
+        if directions is None:
+            raise DimensionError(f"{source}: robust_weight needs robust_to (the directions)")
+        weight = float(weight)
+    return directions, weight
 
 
 def _named_pattern(block, dt, source: str) -> TargetPattern:

@@ -58,6 +58,8 @@ from .controller import controller_48
 from .cost import forms, varrho
 from .leastsq import DualPart, LeastSquares, dual_part
 from .riccati import RiccatiPair, riccati_pair_then, user_K
+from .robust.report import robustness_report
+from .robust.solve import robust_problem
 
 __all__ = ["Theorem2Setup", "design_at", "design_theorem2", "prepare", "varrho"]
 
@@ -186,9 +188,12 @@ def design_theorem2(
     *,
     verify: str = "structure",
     riccati_backend: str = "auto",
+    robust_to=None,
+    robust_weight=None,
 ) -> DesignResult:
     """Theorem 2 (or its sampled-data counterpart) for a regular plant; see
-    :func:`patterngen.design` for the parameters.
+    :func:`patterngen.design` for the parameters (``robust_to``, ``robust_weight``:
+    :mod:`patterngen.design.theorem2.robust`).
 
     Examples
     --------
@@ -206,17 +211,25 @@ def design_theorem2(
         raise ValueError(f"verify should be 'structure' or 'full', got {verify!r}")
     solve = X is None and U is None
     setup = prepare(plant, pattern, riccati_backend=riccati_backend, regulator=solve)
+    robust = robust_problem(plant, pattern, setup.form, robust_to, robust_weight)
     X, U, reg = resolve_xu(plant, pattern, X, U, solved=setup.regulator)
-    return design_at(setup, X, U, reg, verify=verify)
+    return design_at(setup, X, U, reg, verify=verify, robust=robust)
 
 
-def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> DesignResult:
-    """The Theorem 2 design at a given solution (X, U) of (9), ``reg`` its residuals."""
+def design_at(
+    setup: Theorem2Setup, X, U, reg, *, verify: str = "structure", robust=None
+) -> DesignResult:
+    """The Theorem 2 design at a given solution (X, U) of (9), ``reg`` its residuals;
+    ``robust`` a :class:`~patterngen.design.theorem2.robust.RobustProblem` (``robust_to``):
+    the least squares over (25) ∩ the first-order invariance equations."""
     plant, pattern, form, pair = setup.plant, setup.pattern, setup.form, setup.pair
     route = setup.route
     p, P, Q = form.plant, pair.P, pair.Q
     Un = setup.normalized_U(U)  # U' = S_u⁻¹U
-    sol = setup.vtilde.solve(X, Un)
+    if robust is None:
+        sol = setup.vtilde.solve(X, Un)
+    else:
+        sol, robust_info = robust.solve(setup.vtilde, X, Un)
     Y, Dn = sol.Y, sol.D
     Vn = Y @ pair.F_n - sol.Vtilde  # Ṽ = Y𝓕 − V (SPEC-NOTES §3)
     St = pair.kal.R_tilde if pair.discrete else np.eye(p.n_y)
@@ -256,6 +269,13 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         if gain > FRAGILE_GAIN
         else ""
     )
+    robustness = None
+    if robust is not None:  # the drift recomputed from (Y, V), checked (robust/report.py)
+        robustness = robustness_report(
+            robust, robust_info, pair.F_n, pattern, X, U, Y, V, primal
+        )  # fmt: skip
+        if robustness.weight is None:  # imposed: the first-order drift is a residual
+            residuals["robust_drift"] = robustness.residual
     _check(residuals, route, why)  # (25) and the optimality of θ: refuse outright
     e_primal, e_dual = theorem2_errors(
         plant, pair, pattern.Lam, X, Un, Y, Vn, sol.Vtilde, Dn, setup.dual.sylvester, sol,
@@ -321,6 +341,7 @@ def design_at(setup: Theorem2Setup, X, U, reg, *, verify: str = "structure") -> 
         verification=verify,
         details=details,
         accuracy=float(accuracy),
+        robustness=robustness,
     )
 
 

@@ -2,7 +2,7 @@
 
 What is exported is exactly ``result.controller`` of the discrete Theorem 2 (Ludeke &
 Iwasaki, IEEE TAC, doi:10.1109/TAC.2023.3326866, Theorem 2 in sampled data,
-:mod:`patterngen.design.discrete`): the discrete ``StateSpace`` from y to u with the
+:mod:`patterngen.design.theorem2`): the discrete ``StateSpace`` from y to u with the
 plant's dt, states ``x = col(x̂, ξ)``, whose D is the direct term of (48d) — the matrices
 ``A, B, C, D`` that ``patterngen design SPEC --json`` prints under ``"controller"``. The
 step is the recursion
