@@ -5,7 +5,7 @@ IEEE Transactions on Automatic Control, doi:10.1109/TAC.2023.3326866.
 """
 
 from . import errors
-from ._version import __version__
+from ._version import __version__  # noqa: F401  (the package version, one place)
 from .analysis import (
     AdmissibilityReport,
     TransientCost,
