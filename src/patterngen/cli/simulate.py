@@ -120,7 +120,7 @@ def cmd_simulate(args) -> int:
     from ..design import design
     from ..errors import AdmissibilityError
     from ..simulate import simulate_linear
-    from . import load_spec, read_controller
+    from .files import load_spec, read_controller
 
     t = time_grid(args.t_end, args.dt)
     spec = load_spec(args.spec)

@@ -104,7 +104,7 @@ def cmd_sweep(args) -> int:
     from ..parallel import dask_available, sweep
     from ..parallel.grid import grid_points
     from ..parallel.sweep import parse_parameters
-    from . import _read_mapping
+    from .files import read_mapping as _read_mapping
 
     base = _read_mapping(args.spec, "SPEC")
     out = Path(args.out)
