@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..problem.pattern import TargetPattern, exp_trajectory, power_trajectory, sample_indices
-from ..problem.plant import GeneralizedPlant
+from ..problem.plant import GeneralizedPlant, state_feedback_plant
 
 __all__ = ["DesignResult"]
 
@@ -186,8 +186,6 @@ class DesignResult:
 
         plant = self.plant
         if self.method == "state-feedback":
-            from .state_feedback import state_feedback_plant
-
             plant = state_feedback_plant(self.plant)
         P = plant.to_statespace()
         if plant.Cp is not None:  # append p = Cp x + Dp u to the plant's outputs

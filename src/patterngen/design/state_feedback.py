@@ -55,7 +55,7 @@ from ..analysis.transient import transient_cost
 from ..errors import DetectabilityError
 from ..linalg.riccati import care
 from ..problem.normalize import require_regular
-from ..problem.plant import GeneralizedPlant
+from ..problem.plant import GeneralizedPlant, state_feedback_plant
 from ..problem.regulator import dual_regulator_residual
 from ..timebase import require_continuous
 from .accuracy import cost_floor, independent_check, warn_inaccurate
@@ -70,30 +70,6 @@ __all__ = [
     "full_information_plant",
     "state_feedback_plant",
 ]
-
-
-def state_feedback_plant(plant: GeneralizedPlant) -> GeneralizedPlant:
-    """The plant with ``y = x``: ``C2 = I``, ``D2 = 0`` (for evaluating state feedback).
-
-    Examples
-    --------
-    >>> from patterngen.examples import double_integrator
-    >>> state_feedback_plant(double_integrator()[0]).C2.tolist()
-    [[1.0, 0.0], [0.0, 1.0]]
-    """
-    n = plant.n
-    return GeneralizedPlant(
-        A=plant.A,
-        B1=plant.B1,
-        B2=plant.B2,
-        C1=plant.C1,
-        D1=plant.D1,
-        C2=np.eye(n),
-        D2=np.zeros((n, plant.n_w)),
-        Cp=plant.Cp,
-        Dp=plant.Dp,
-        dt=plant.dt,
-    )
 
 
 def full_information_plant(plant: GeneralizedPlant) -> GeneralizedPlant:

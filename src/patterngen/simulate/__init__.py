@@ -9,15 +9,17 @@
 """
 
 from .discrete import simulate_discrete
-from .linear import eigenvectors_48, predict_steady_state, simulate_linear
+from .linear import simulate_linear
 from .nonlinear import simulate_nonlinear
 from .result import Simulation, SteadyState
+from .steady import eigenvectors_48, predict_steady_state, predict_steady_state_discrete
 
 __all__ = [
     "Simulation",
     "SteadyState",
     "eigenvectors_48",
     "predict_steady_state",
+    "predict_steady_state_discrete",
     "simulate_discrete",
     "simulate_linear",
     "simulate_nonlinear",

@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._arrays import as_matrix, frozen
+from .._arrays import frozen
 from ..analysis import closed_loop
 from ..errors import SimulationError
 from ._inputs import GRID_RTOL, impulse_list, initial_state, time_grid
-from .result import Simulation, SteadyState
+from .result import Simulation
+from .steady import closed_loop_eigenvectors, predict_steady_state_discrete
 
-__all__ = ["predict_steady_state_discrete", "simulate_discrete"]
+__all__ = ["simulate_discrete"]
 
 
 def simulate_discrete(
@@ -47,8 +48,6 @@ def simulate_discrete(
     >>> bool(abs(sim.x[-1, 0] - sim.target.x[-1, 0]) < 1e-6)
     True
     """
-    from .linear import _eigenvectors  # shared with the continuous simulator
-
     cl = closed_loop(plant, controller)
     t, step = time_grid(t)
     if plant.dt is not True and abs(step - plant.dt) > GRID_RTOL * plant.dt:
@@ -75,7 +74,7 @@ def simulate_discrete(
         z = cl.A @ z + cl.B @ W[k]  # x_cl(k+1) = A_cl x_cl(k) + B_cl w(k)
     targets = ()
     if pattern is not None:
-        Xcl, Ycl = _eigenvectors(plant, pattern, controller, X, eigenvectors, cl.A)
+        Xcl, Ycl = closed_loop_eigenvectors(plant, pattern, controller, X, eigenvectors, cl.A)
         starts = [0, *sorted({int(np.argmin(np.abs(t - tk))) for tk, _ in imps} - {0})]
         targets = tuple(
             predict_steady_state_discrete(
@@ -97,36 +96,4 @@ def simulate_discrete(
         targets=targets,
         method="discrete",
         message=f"discrete loop, {t.size} samples, {len(imps)} impulse(s)",
-    )
-
-
-def predict_steady_state_discrete(Lam, X, rho_o, t, *, t_k: float = 0.0) -> SteadyState:
-    """The discrete target ``ξ_o(k) = Λ^{k − k_j} ρ_o``, ``x = X ξ_o`` on the samples ``t``.
-
-    ``t`` are consecutive samples starting at ``t_k``.
-
-    Examples
-    --------
-    >>> ss = predict_steady_state_discrete([[1.0, 1.0], [0.0, 1.0]], [[1.0, 0.0]], [2.0, 0.5],
-    ...                                    [1.0, 2.0, 3.0], t_k=1.0)
-    >>> ss.x[:, 0].tolist()
-    [2.0, 2.5, 3.0]
-    """
-    Lam = as_matrix(Lam, "Lam")
-    X = as_matrix(X, "X", (None, Lam.shape[0]), hint="X is n × r with r = size of Λ")
-    rho = np.asarray(rho_o, dtype=float).reshape(Lam.shape[0])
-    ts = np.asarray(t, dtype=float)
-    xi = np.empty((ts.size, Lam.shape[0]))
-    state = rho
-    for j in range(ts.size):
-        xi[j] = state
-        state = Lam @ state  # ξ_o(k+1) = Λ ξ_o(k)
-    return SteadyState(
-        t_k=float(t_k),
-        rho_o=frozen(rho),
-        Lam=Lam,
-        X=X,
-        t=frozen(ts),
-        xi=frozen(xi),
-        x=frozen(xi @ X.T),
     )
