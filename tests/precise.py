@@ -168,7 +168,7 @@ def gamma_star(plant, pattern, X, U):
     Sc, Sf = C1.T @ D1, B1 @ D2.T
     if plant.discrete:
         P, K, Rt = dare_ld(A, B2, C1.T @ C1, Ru, Sc)
-        Qm, Fk, St = dare_ld(A.T, C2.T, B1 @ B1.T, Ry, Sf)
+        Qm, Fk, _ = dare_ld(A.T, C2.T, B1 @ B1.T, Ry, Sf)
         F = Fk.T
     else:
         P, K = care_ld(A, B2, C1.T @ C1, Ru, Sc)
@@ -180,12 +180,12 @@ def gamma_star(plant, pattern, X, U):
     ny, nu = C2.shape[0], B2.shape[1]
     Eb = np.eye(m, dtype=LD).reshape(m, r, ny)  # Ṽ basis
     Vb = Yb @ F - Eb  # V = Y𝓕 − Ṽ
-    I = np.eye(n, dtype=LD)
+    In = np.eye(n, dtype=LD)
 
     if not plant.discrete:
 
         def parts(Y, V, D=None):
-            T = I - X @ Y
+            T = In - X @ Y
             Bo = T @ B1 - X @ V @ D2
             Ko = K @ T + U @ Y
             return float(np.sum(Bo * (P @ Bo)) + np.sum(Ko * (Ru @ Ko @ Qm)))
@@ -194,7 +194,7 @@ def gamma_star(plant, pattern, X, U):
     else:
 
         def parts(Y, V, D):
-            T = I - X @ Y
+            T = In - X @ Y
             BD = T @ B1 - X @ V @ D2 + B2 @ D @ D2
             KD = K @ T + U @ Y - D @ C2
             direct = np.sum(D * (Ru @ D @ Ry))
@@ -212,14 +212,14 @@ def gamma_star(plant, pattern, X, U):
         D = np.tensordot(td, Db, 1) if nd else zD
         return Y, V, D
 
-    vec_T, vec_Ko = _affine_parts(plant.discrete, X, U, B1, B2, C2, D2, K, Yb, Vb, Db, I)
+    vec_T, vec_Ko = _affine_parts(plant.discrete, X, U, B1, B2, C2, D2, K, Yb, Vb, Db, In)
     H, g, c0 = _quadratic(plant.discrete, vec_T, vec_Ko, P, Qm, Ru, Ry, Rt if nd else None)
     theta = _minimize(H, g) if H.size else np.zeros(0, LD)
     gamma = parts(*lin(theta))
     return gamma, {"P": P, "Q": Qm, "Vtilde": _f(theta[:m]).reshape(r, ny), "c0": c0}
 
 
-def _affine_parts(discrete, X, U, B1, B2, C2, D2, K, Yb, Vb, Db, I):
+def _affine_parts(discrete, X, U, B1, B2, C2, D2, K, Yb, Vb, Db, In):
     """The affine maps θ ↦ B_D and θ ↦ K_D as (constant, basis) pairs."""
     m, nd = Yb.shape[0], Db.shape[0]
     B0, K0 = B1, K  # at θ = 0

@@ -164,7 +164,11 @@ def test_travelling_wave_convention():
         ({"D1": {0: [[0.0]]}}, pg.DimensionError, "matrix D1: the block at offset 0 has 1 rows"),
         ({"Cp": None, "Dp": {0: [[0.0]]}}, pg.DimensionError, "Dp was given without Cp"),
         ({"C2": {0: [[]]}}, pg.DimensionError, "non-empty 2-D array"),
-        ({"A": {0: [[1.0], [1.0, 2.0]]}}, pg.DimensionError, "not a real array"),
+        (
+            {"A": {0: [[1.0], [1.0, 2.0]]}},
+            pg.DimensionError,
+            "matrix A could not be read.*offset 0",
+        ),
     ],
 )
 def test_bad_data_is_refused_naming_the_matrix(kwargs, error, match):

@@ -4,7 +4,7 @@ Implements Ludeke & Iwasaki, "Linear Optimal Control for Autonomous Pattern Gene
 IEEE Transactions on Automatic Control, doi:10.1109/TAC.2023.3326866.
 """
 
-from . import errors
+from . import errors, examples
 from ._version import __version__  # noqa: F401  (the package version, one place)
 from .analysis import (
     AdmissibilityReport,
@@ -114,6 +114,7 @@ __all__ = [
     "design",
     "dual_regulator_residual",
     "errors",
+    "examples",
     "export_c",
     "jordan",
     "oscillation",

@@ -32,17 +32,6 @@ discrete H2 problem: then Z = C1 X + D1 U = 0, so F_u = 0 and the cost is the fu
 impulse response ``Z Λ^k ρ_o`` from k = 0) would move ``Z Λ⁻¹ W`` out of the cost.
 In the time domain: after an impulse ``w(0) = w_o`` from rest, ``ρ_0 = 0``, ``ρ_k =
 Λ^{k−1} W w_o`` (k ≥ 1) and the transient is ``z_s(k) = z(k) − Z ρ_k``.
-
-**The discrete convention.** With ``F = F_s + F_u``, F_u carrying the r pattern modes, the
-split is made with F_u **strictly proper**, ``F_u(z) = Z (zI − Λ)⁻¹ W``, so that F_s
-carries the whole direct term ``D = D1 D_K D2``. This is what the decoupling of Lemma 2
-gives, ``ρ = ξ + Ŷ r``, ``ρ⁺ = Λρ + W w``, ``z = Zρ + z_s`` (its algebra does not depend on
-the time base), and it is the only convention under which (X, U) = (0, 0) is the standard
-discrete H2 problem: then Z = C1 X + D1 U = 0, so F_u = 0 and the cost is the full
-``Σ_{k≥0} ‖f(k)‖²_F`` of the closed loop, direct term included. A proper F_u (e.g. the
-impulse response ``Z Λ^k ρ_o`` from k = 0) would move ``Z Λ⁻¹ W`` out of the cost.
-In the time domain: after an impulse ``w(0) = w_o`` from rest, ``ρ_0 = 0``, ``ρ_k =
-Λ^{k−1} W w_o`` (k ≥ 1) and the transient is ``z_s(k) = z(k) − Z ρ_k``.
 """
 
 from __future__ import annotations
@@ -283,7 +272,6 @@ class Sampled(TimeBase):
         Wc = sla.solve_discrete_lyapunov(As, Bs @ Bs.T) if As.size else np.zeros((0, 0))
         cost = float(np.trace(Cs @ Wc @ Cs.T)) if As.size else 0.0
         return cost + float(np.sum(Ds * Ds)), ""
-
 
 
 CONTINUOUS = Continuous()

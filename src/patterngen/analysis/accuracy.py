@@ -12,7 +12,7 @@ stable part (S22, b2, c1Z + c2) (:mod:`.transient`). Its errors come from
   equations. What enters is the *separation* of the pattern block from the transient
   block (the Sylvester equations with S11 and S22), not eigenvector condition numbers,
   which are infinite for a Jordan block of Λ (SPEC-NOTES §9);
-* the rounding of b = QᵀB_cl and c = C_clQ, weighted by ∂γ/∂B_s = 2 O B_s and
+* the rounding of b = QᵀB_cl and c = C_clQ, weighted by ∂γ/∂B_s = 2 Obs B_s and
   ∂γ/∂C_s = 2 C_s W;
 * the residuals of the decoupling and of the Lyapunov equation, whose first-order effect
   is computed (signed) from the computed residuals, and whose own rounding is noise.
@@ -79,8 +79,8 @@ def transient_error(tb, T, Q, Zs, b, c, cl, r: int) -> tuple[float, float, float
     Bs, Cs = b2, c1 @ Zs + c2
     lyap = Lyapunov(S22, discrete=tb.discrete, triangular=True)
     W = lyap.solve(-(Bs @ Bs.T))  # S22 W + W S22ᵀ + BBᵀ = 0 (or S22 W S22ᵀ − W + BBᵀ = 0)
-    O = lyap.solve_transposed(-(Cs.T @ Cs))  # S22ᵀ O + O S22 + CᵀC = 0 (or its Stein form)
-    Gamma = O @ S22 @ W if tb.discrete else O @ W  # ∂γ/∂A_s = 2Γ
+    Obs = lyap.solve_transposed(-(Cs.T @ Cs))  # S22ᵀ Obs + Obs S22 + CᵀC = 0 (or its Stein form)
+    Gamma = Obs @ S22 @ W if tb.discrete else Obs @ W  # ∂γ/∂A_s = 2Γ
     # δZ: S11 δZ − δZ S22 = −R_Z; adjoint H: S11ᵀH − HS22ᵀ = G_Z, G_Z = c1ᵀC_sW
     GZ = c1.T @ Cs @ W
     H = _trsyl(S11, S22, GZ, "T", "T", -1)
@@ -88,7 +88,7 @@ def transient_error(tb, T, Q, Zs, b, c, cl, r: int) -> tuple[float, float, float
     G12, G11 = -2 * H, -2 * H @ Zs.T
     Grot = (
         -2 * Gamma @ S12.T
-        - 2 * O @ Bs @ b1.T
+        - 2 * Obs @ Bs @ b1.T
         + 2 * c2.T @ Cs @ W @ Zs.T
         - 2 * S12.T @ H @ Zs.T
         - 2 * Zs.T @ H @ S12.T
@@ -103,7 +103,7 @@ def transient_error(tb, T, Q, Zs, b, c, cl, r: int) -> tuple[float, float, float
     nb2 = sum_noise(rss(Q.T, cl.B))[r:]
     nc = sum_noise(rss(cl.C, Q))
     sigma_bc = 2 * math.hypot(
-        float(np.linalg.norm((O @ Bs) * nb2)),
+        float(np.linalg.norm((Obs @ Bs) * nb2)),
         math.hypot(
             float(np.linalg.norm((Cs @ W @ Zs.T) * nc[:, :r])),
             float(np.linalg.norm((Cs @ W) * nc[:, r:])),
@@ -112,7 +112,7 @@ def transient_error(tb, T, Q, Zs, b, c, cl, r: int) -> tuple[float, float, float
     # the decoupling's residual: δγ = 2⟨G_Z, δZ⟩ = −2⟨H, R_Z⟩
     RZ = S11 @ Zs - Zs @ S22 + S12
     NZ = sum_noise(rss(S11, Zs), rss(Zs, S22), S12)
-    # the Gramian's residual: δγ = ⟨O, R_W⟩ (R_W = A W Aᵀ − W + BBᵀ, or AW + WAᵀ + BBᵀ)
+    # the Gramian's residual: δγ = ⟨Obs, R_W⟩ (R_W = A W Aᵀ − W + BBᵀ, or AW + WAᵀ + BBᵀ)
     if tb.discrete:
         SW = S22 @ W
         RW = SW @ S22.T - W + Bs @ Bs.T
@@ -121,16 +121,16 @@ def transient_error(tb, T, Q, Zs, b, c, cl, r: int) -> tuple[float, float, float
         SW = S22 @ W
         RW = SW + SW.T + Bs @ Bs.T
         NW = sum_noise(rss(S22, W), rss(W, S22.T), rss(Bs, Bs.T))
-    first = -2 * float(np.sum(H * RZ)) + float(np.sum(O * RW))
+    first = -2 * float(np.sum(H * RZ)) + float(np.sum(Obs * RW))
     # second order: the noise of C_s and B_s adds E tr(n W nᵀ) > 0 even where C_s ≈ 0
     # (a cost that is zero to working accuracy is made of such squares)
     nCs = np.hypot(sum_noise(rss(c1, Zs), c2), nc[:, r:])
-    first += float(np.sum(nCs**2 * np.diag(W)[None, :]) + np.sum(nb2**2 * np.diag(O)[:, None]))
+    first += float(np.sum(nCs**2 * np.diag(W)[None, :]) + np.sum(nb2**2 * np.diag(Obs)[:, None]))
     noise = math.sqrt(
         sigma_T**2
         + sigma_bc**2
         + (2 * float(np.linalg.norm(H * NZ))) ** 2
-        + float(np.linalg.norm(O * NW)) ** 2
+        + float(np.linalg.norm(Obs * NW)) ** 2
     )
     return first, noise, _realization(Q @ GT @ Q.T, cl)
 

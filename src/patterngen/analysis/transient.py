@@ -143,5 +143,3 @@ def transient_cost(
         error = abs(first) + COVER * noise + 4 * np.finfo(float).eps * abs(cost)
         realization = COVER * real
     return TransientCost(cost, why, report, W, Za, (As, Bs, Cs, Ds), error, realization)
-
-

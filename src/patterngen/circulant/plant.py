@@ -19,6 +19,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from .._arrays import as_matrix
 from ..errors import DimensionError, NonFiniteError
 from ..problem.pattern import TargetPattern, oscillation
 from ..problem.plant import GeneralizedPlant
@@ -74,23 +75,14 @@ def _blocks(value, name: str, N: int) -> dict[int, np.ndarray]:
                 f"matrix {name}: offset {o} is outside the ring of N = {N} agents (|o| < N)"
             )
         try:
-            arr = np.array(block, dtype=float)
-        except (TypeError, ValueError) as e:
-            raise DimensionError(
-                f"matrix {name}: the block at offset {o} is not a real array of numbers: {e}"
-            ) from e
-        if arr.ndim != 2 or 0 in arr.shape:
+            arr = as_matrix(block, name)
+        except (DimensionError, NonFiniteError) as e:
+            raise type(e)(f"{e} (in its block at offset {o})") from None
+        if 0 in arr.shape:
             raise DimensionError(
                 f"matrix {name}: the block at offset {o} should be a non-empty 2-D array, "
                 f"got shape {arr.shape}"
             )
-        if not np.all(np.isfinite(arr)):
-            i, j = (int(v) for v in np.argwhere(~np.isfinite(arr))[0])
-            raise NonFiniteError(
-                f"matrix {name} has a non-finite entry {arr[i, j]} at [{i}, {j}] of its block "
-                f"at offset {o}"
-            )
-        arr.setflags(write=False)
         out[o] = arr
     return dict(sorted(out.items()))
 

@@ -24,15 +24,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import DimensionError, NonFiniteError, SimulationError
+from .._inputs import GRID_RTOL, impulse_list, time_grid
+from ..errors import NonFiniteError
 from . import dft
 from .evaluate import realify, realify_columns, realify_rows
 from .result import CirculantDesignResult
 
 __all__ = ["RingSimulation", "agent_impulse", "expm_batch", "simulate_ring"]
-
-#: Relative tolerance for a uniform grid and for snapping an impulse onto a grid point.
-GRID_RTOL = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,43 +120,6 @@ def expm_batch(A: np.ndarray) -> np.ndarray:
         sq = s > j
         E[sq] = E[sq] @ E[sq]
     return E
-
-
-def _grid(t):
-    t = np.asarray(t, dtype=float)
-    if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)):
-        raise SimulationError("t should be a finite 1-D grid of at least 2 times")
-    steps = np.diff(t)
-    dt = float(steps.mean())
-    if (
-        dt <= 0
-        or np.max(np.abs(steps - dt)) > GRID_RTOL * dt + 16 * np.finfo(float).eps * abs(t).max()
-    ):
-        raise SimulationError("t should be a uniform, strictly increasing grid (np.linspace)")
-    return t, dt
-
-
-def _impulses(impulses, n_w, t):
-    out = []
-    for k, item in enumerate(impulses or ()):
-        try:
-            tk, w = float(item[0]), np.array(item[1], dtype=float).reshape(-1)
-        except (TypeError, ValueError, IndexError) as e:
-            raise SimulationError(f"impulses[{k}] should be a pair (t_k, w_o): {e}") from e
-        if w.size != n_w:
-            raise DimensionError(
-                f"impulses[{k}] has w_o of length {w.size}, expected n_w = {n_w} (N agents × "
-                "disturbances per agent; agent_impulse builds one)"
-            )
-        if not (np.isfinite(tk) and np.all(np.isfinite(w))):
-            raise NonFiniteError(f"impulses[{k}] has a non-finite entry")
-        if not t[0] - GRID_RTOL <= tk <= t[-1] + GRID_RTOL:
-            raise SimulationError(f"impulses[{k}] at t = {tk:g} lies outside the grid")
-        j = int(np.argmin(np.abs(t - tk)))
-        if abs(t[j] - tk) <= GRID_RTOL * (t[1] - t[0]):
-            tk = float(t[j])
-        out.append((tk, w))
-    return tuple(sorted(out, key=lambda item: item[0]))
 
 
 class _Loops:
@@ -259,8 +220,10 @@ def simulate_ring(
     True
     """
     plant = result.plant
-    t, dt = _grid(t)
-    imps = _impulses(impulses, plant.n_w, t)
+    t, dt = time_grid(t)
+    imps = impulse_list(
+        impulses, plant.n_w, t, "N agents × disturbances per agent; agent_impulse builds one"
+    )
     L = _Loops(result)
     sizes = plant.agent_sizes
     m, np_, r = sizes["n"], sizes["n_p"], result.pattern.r

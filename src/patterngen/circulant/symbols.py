@@ -1,4 +1,4 @@
-"""The plant at every spatial frequency, normalized exactly like :mod:`patterngen.problem.normalize`.
+"""The plant at every spatial frequency, normalized like :mod:`patterngen.problem.normalize`.
 
 The dense normalization of a regular plant, ``S_u = (D1ᵀD1)^{-1/2}``, ``S_y =
 (D2D2ᵀ)^{-1/2}``, is a function of block-circulant matrices and therefore block-circulant

@@ -21,12 +21,12 @@ from ..design import design
 from ..problem.pattern import TargetPattern
 from .output import UsageError, png_bytes, prepare_out, write_files
 
-__all__ = ["FORMATION_FILES", "RING_FILES", "add_demo_parser", "cmd_demo", "demo_formation",
+__all__ = ["FORMATION_FILES", "RING_FILES", "add_parser", "cmd_demo", "demo_formation",
            "demo_ring"]  # fmt: skip
 
 
-def add_demo_parser(sub) -> None:
-    """Register ``patterngen demo`` on the subparsers ``sub``."""
+def add_parser(sub) -> None:
+    """The ``demo`` subcommand."""
     m = sub.add_parser("demo", help="run a built-in example")
     m.add_argument(
         "name",

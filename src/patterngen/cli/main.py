@@ -29,11 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"patterngen {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for command in (design, cost, check):
+    for command in (design, cost, check, simulate, sweep, demo):
         command.add_parser(sub)
-    simulate.add_simulate_parser(sub)
-    sweep.add_sweep_parser(sub)
-    demo.add_demo_parser(sub)
     return parser
 
 

@@ -16,11 +16,20 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["UsageError", "png_bytes", "prepare_out", "write_atomic", "write_files"]
+__all__ = ["UsageError", "command", "png_bytes", "prepare_out", "write_atomic", "write_files"]
 
 
 class UsageError(Exception):
     """A command-line usage error: printed as one line ``error: ...``, exit status 2."""
+
+
+def command(sub, name: str, summary: str, manual: str | None = None):
+    """Register subcommand ``name`` on the subparsers ``sub`` and return its parser:
+    ``summary`` in the command list, ``manual`` (kept as written) in its ``--help``."""
+    import argparse
+
+    raw = {"description": manual, "formatter_class": argparse.RawDescriptionHelpFormatter}
+    return sub.add_parser(name, help=summary, **(raw if manual else {}))
 
 
 def prepare_out(out: Path) -> None:

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import UsageError, png_bytes, prepare_out, write_files
+from .output import UsageError, command, png_bytes, prepare_out, write_files
 
-__all__ = ["MAX_SAMPLES", "SIMULATE_HELP", "add_simulate_parser", "cmd_simulate", "parse_impulse"]
+__all__ = ["MAX_SAMPLES", "SIMULATE_HELP", "add_parser", "cmd_simulate", "parse_impulse"]
 
 #: Largest number of samples ``--t-end/--dt`` may ask for.
 MAX_SAMPLES = 1_000_000
@@ -41,16 +41,10 @@ DIR/response.png (outputs p and y, input u, the predicted steady state (11) dash
 """
 
 
-def add_simulate_parser(sub) -> None:
-    """Register ``patterngen simulate`` on the subparsers ``sub``."""
-    import argparse
-
-    s = sub.add_parser(
-        "simulate",
-        help="simulate a controller on the SPEC's plant: response.csv and response.png",
-        description=SIMULATE_HELP,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+def add_parser(sub) -> None:
+    """The ``simulate`` subcommand."""
+    summary = "simulate a controller on the SPEC's plant: response.csv and response.png"
+    s = command(sub, "simulate", summary, SIMULATE_HELP)
     s.add_argument("spec", help="JSON, TOML or .mat spec (as for 'patterngen design')")
     s.add_argument(
         "--controller",

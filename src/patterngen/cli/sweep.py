@@ -13,9 +13,9 @@ import sys
 import time
 from pathlib import Path
 
-from .output import png_bytes, prepare_out, write_files
+from .output import command, png_bytes, prepare_out, write_files
 
-__all__ = ["SWEEP_HELP", "Progress", "add_sweep_parser", "cmd_sweep"]
+__all__ = ["SWEEP_HELP", "Progress", "add_parser", "cmd_sweep"]
 
 SWEEP_HELP = """\
 Design at every point of a parameter grid (each a full, verified pg.design), in parallel
@@ -34,16 +34,9 @@ against the parameter) and, with --json, DIR/sweep.json (also printed on stdout)
 """
 
 
-def add_sweep_parser(sub) -> None:
-    """Register ``patterngen sweep`` on the subparsers ``sub``."""
-    import argparse
-
-    s = sub.add_parser(
-        "sweep",
-        help="designs over a parameter grid, in parallel on Dask",
-        description=SWEEP_HELP,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+def add_parser(sub) -> None:
+    """The ``sweep`` subcommand."""
+    s = command(sub, "sweep", "designs over a parameter grid, in parallel on Dask", SWEEP_HELP)
     s.add_argument("spec", help="JSON or TOML spec (as for 'patterngen design')")
     s.add_argument(
         "--set",

@@ -176,8 +176,7 @@ def design(
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> result = pg.design(plant, pattern, X=X, U=U)
     >>> round(result.cost, 6)  # 2√2: the block may come to rest anywhere
     2.828427

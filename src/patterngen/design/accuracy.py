@@ -94,7 +94,9 @@ def independent_check(route: str, cost: float, error: float, tc, floor: float, w
         evaluation, or the two costs disagree beyond their errors.
     """
     if tc.cost is None or not math.isfinite(tc.cost):
-        raise VerificationError(f"{route} controller failed the independent check: {tc.reason}{why}")
+        raise VerificationError(
+            f"{route} controller failed the independent check: {tc.reason}{why}"
+        )
     diff = abs(tc.cost - cost)
     gap = relative(diff, cost, floor)
     tc_error = float(tc.error)

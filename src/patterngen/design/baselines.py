@@ -36,7 +36,7 @@ from ..problem.regulator import dual_regulator_residual
 from ..timebase import require_continuous
 from .accuracy import cost_floor, relative, warn_inaccurate
 from .common import check_types, resolve_xu
-from .result import DesignResult
+from .result import DesignResult, generator_fields, loop_fields
 from .state_feedback import optimal_Y
 from .theorem2.controller import controller_48
 from .theorem2.pipeline import riccati_pair_or_named_cause, varrho
@@ -99,8 +99,7 @@ def baseline(
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> opt = pg.design(plant, pattern, X=X, U=U)
     >>> reg = pg.baseline(plant, pattern, X=X, U=U, kind="regulator")
     >>> bool(reg.cost > opt.cost), reg.method
@@ -143,7 +142,9 @@ def baseline(
     # estimated accuracy; ϱ(Y, V) is a second, independent evaluation of the same loop
     e_rho = abs(primal - dual) + tc.error  # ϱ's primal–dual spread: its rounding
     gap = relative(tc.cost - primal, tc.cost, floor)
-    if not abs(tc.cost - primal) <= tc.error + SPREADS * e_rho + 4 * np.finfo(float).eps * abs(primal):
+    if not abs(tc.cost - primal) <= tc.error + SPREADS * e_rho + 4 * np.finfo(float).eps * abs(
+        primal
+    ):
         raise VerificationError(
             f"the {kind} baseline's cost ϱ(Y, V) = {primal:.10g} (dual {dual:.10g}) "
             f"disagrees with transient_cost {tc.cost:.10g} (relative {gap:.1e}, beyond "
@@ -158,28 +159,18 @@ def baseline(
         "dual_regulator": dual_regulator_residual(A, C2, Lam, Y, V),
         "cost_independent": gap,
     }
-    adm = tc.admissibility
     return DesignResult(
         plant=plant,
         pattern=pattern,
         method=kind,
         cost=float(tc.cost),
-        X=frozen(X),
-        U=frozen(U),
-        Y=frozen(Y),
-        V=frozen(V),
-        Vtilde=frozen(Vtilde),
-        W=frozen(tc.W),
-        Z=frozen(tc.Z),
+        **generator_fields(plant, X, U, Y, V, Vtilde, tc.W),
         P=P,
         Q=Q,
         K=K,
         F=frozen(F),
         controller=controller,
-        closed_loop_poles=frozen(
-            np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
-        ),
-        Y_cl=frozen(adm.Y_cl),
+        **loop_fields(tc.admissibility),
         residuals=residuals,
         verification="full",
         details={"cost_varrho": primal, "cost_dual": dual, "cost_h2": h2},

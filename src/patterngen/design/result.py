@@ -7,10 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._arrays import frozen
 from ..problem.pattern import TargetPattern, exp_trajectory, power_trajectory, sample_indices
 from ..problem.plant import GeneralizedPlant, state_feedback_plant
 
-__all__ = ["DesignResult"]
+__all__ = ["DesignResult", "generator_fields", "loop_fields"]
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -279,3 +280,17 @@ def _state_groups(controller) -> str:
 def _fmt(z) -> str:
     z = complex(z)
     return f"{z.real:.6g}" if abs(z.imag) < 1e-12 else f"{z.real:.6g}{z.imag:+.6g}j"
+
+
+def generator_fields(plant, X, U, Y, V, Vtilde, W) -> dict[str, np.ndarray]:
+    """The pattern fields of a :class:`DesignResult` (read-only), with ``Z = C1 X + D1 U`` (12)."""
+    Z = plant.C1 @ X + plant.D1 @ U  # (12)
+    named = {"X": X, "U": U, "Y": Y, "V": V, "Vtilde": Vtilde, "W": W, "Z": Z}
+    return {k: frozen(v) for k, v in named.items()}
+
+
+def loop_fields(admissibility) -> dict[str, np.ndarray]:
+    """``closed_loop_poles`` (pattern, then transient) and ``Y_cl`` from an admissibility check."""
+    adm = admissibility
+    poles = np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
+    return {"closed_loop_poles": frozen(poles), "Y_cl": frozen(adm.Y_cl)}

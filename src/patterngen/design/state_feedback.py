@@ -50,7 +50,6 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .._arrays import frozen
 from ..analysis.transient import transient_cost
 from ..errors import DetectabilityError
 from ..linalg.riccati import care
@@ -60,7 +59,7 @@ from ..problem.regulator import dual_regulator_residual
 from ..timebase import require_continuous
 from .accuracy import cost_floor, independent_check, warn_inaccurate
 from .common import check_types, resolve_xu
-from .result import DesignResult
+from .result import DesignResult, generator_fields, loop_fields
 from .theorem2.accuracy import COVER, RiccatiEffect
 
 __all__ = [
@@ -111,8 +110,7 @@ def design_state_feedback(
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> res = pg.design(plant, pattern, X=X, U=U, method="state-feedback")
     >>> round(res.cost, 9), round(res.details["cost_49"], 9)  # 1/√2, and √2 for (49)
     (0.707106781, 1.414213562)
@@ -157,28 +155,19 @@ def design_state_feedback(
         "dual_regulator": dual_regulator_residual(A, np.eye(plant.n), Lam, Y, V),
         "cost_independent": gap,
     }
-    adm = tc.admissibility
     return DesignResult(
         plant=plant,
         pattern=pattern,
         method="state-feedback",
         cost=cost,
-        X=frozen(X),
-        U=frozen(U),
-        Y=frozen(Y),
-        V=frozen(V),
-        Vtilde=frozen(np.zeros((pattern.r, plant.n))),
-        W=frozen(Y @ B1),  # ρ_o = Y B1 w_o (Corollary 1)
-        Z=frozen(C1 @ X + D1 @ U),  # (12)
+        # no output injection; ρ_o = Y B1 w_o (Corollary 1)
+        **generator_fields(plant, X, U, Y, V, np.zeros((pattern.r, plant.n)), Y @ B1),
         P=P,
         Q=None,
         K=K,
         F=None,
         controller=controller,
-        closed_loop_poles=frozen(
-            np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
-        ),
-        Y_cl=frozen(adm.Y_cl),
+        **loop_fields(tc.admissibility),
         residuals=residuals,
         verification="full",
         details={"cost_49": cost_49, "cost_reduction": cost_49 - cost},
@@ -239,8 +228,7 @@ def full_information(result: DesignResult):
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> res = pg.design(plant, pattern, X=X, U=U, method="state-feedback")
     >>> tc = pg.transient_cost(full_information_plant(plant), pattern, full_information(res))
     >>> bool(abs(tc.cost - res.cost) < 1e-9)

@@ -65,7 +65,8 @@ COLD_START_MIN_N = 400
 @dataclass(frozen=True, eq=False)
 class RiccatiProblem:
     """The data of one (CARE) ``AᵀP + PA − (PB + S)R⁻¹(BᵀP + Sᵀ) + Q = 0``, or with
-    ``discrete`` of one (DARE); see :func:`~patterngen.linalg.care`, :func:`~patterngen.linalg.dare`."""
+    ``discrete`` of one (DARE); see :func:`~patterngen.linalg.care` and
+    :func:`~patterngen.linalg.dare`."""
 
     A: np.ndarray
     B: np.ndarray
@@ -112,7 +113,9 @@ def _later(then, sol: RiccatiSolution) -> Later | None:
         return Later(error=e)
 
 
-def _solve_then(problem: RiccatiProblem, backend: str, then) -> tuple[RiccatiSolution, Later | None]:
+def _solve_then(
+    problem: RiccatiProblem, backend: str, then
+) -> tuple[RiccatiSolution, Later | None]:
     sol = problem.solve(backend)
     return sol, _later(then, sol)
 
@@ -124,7 +127,9 @@ def care_pair(
     backend: str = "auto",
     concurrent: bool | None = None,
     then: tuple[Callable | None, Callable | None] | None = None,
-) -> tuple[RiccatiSolution, RiccatiSolution] | tuple[RiccatiSolution, RiccatiSolution, Later, Later]:
+) -> (
+    tuple[RiccatiSolution, RiccatiSolution] | tuple[RiccatiSolution, RiccatiSolution, Later, Later]
+):
     """Solve two independent CAREs, concurrently when that pays; each is verified by :func:`care`.
 
     Parameters
@@ -268,5 +273,5 @@ def _warn_once_unavailable() -> None:
 
 
 def _one_blas_thread():
-    """Limit every loaded BLAS to one thread (:func:`~patterngen.linalg.backends.one_blas_thread`)."""
+    """Limit every loaded BLAS to one thread (:func:`.backends.one_blas_thread`)."""
     return backends.one_blas_thread()

@@ -391,8 +391,10 @@ def _verified(eq: _Equation, A, B, Q, R, S, P, backend, rtol, name) -> RiccatiSo
     eigs = np.linalg.eigvals(A + B @ K)
     worst = eq.unstable(eigs)
     if worst is not None:
-        where = "an unobservable imaginary-axis mode" if eq.kind == "Riccati" else (
-            "an unobservable unit-circle mode"
+        where = (
+            "an unobservable imaginary-axis mode"
+            if eq.kind == "Riccati"
+            else ("an unobservable unit-circle mode")
         )
         raise RiccatiError(
             f"{name}: the {backend} solution is not stabilizing: A + BK has the eigenvalue "

@@ -88,8 +88,7 @@ def robust_tradeoff(plant, pattern, robust_to, weights=None, **design_kwargs) ->
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> dA = {"A": [[0.0, 0.0], [-1.0, 0.0]]}  # a stiffness
     >>> curve = pg.robust_tradeoff(plant, pattern, [dA], weights=[0.0, 1.0], X=X, U=U)
     >>> bool(curve.cost[0] <= curve.cost[1] and curve.drift[0] >= curve.drift[1])

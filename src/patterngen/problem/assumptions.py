@@ -214,36 +214,26 @@ def _not_stable(sub: UnstableSubspaces) -> str:
     return "is not stable (Re λ ≥ −1e-6·max(1, ‖A‖₁))"
 
 
-def _stabilizable(label, pair, sub: UnstableSubspaces, B) -> AssumptionCheck:
-    bad = sub.uncontrollable(B)
+def _modes_check(label, pair, sub: UnstableSubspaces, bad, kind: str) -> AssumptionCheck:
+    """Assumption ``label`` on ``pair``: stabilizable or detectable (``kind``) unless ``bad``."""
+    stab = kind == "stabilizable"
     detail = (
-        ""
-        if not bad
-        else (
-            f"Assumption {label} fails: {pair} is not stabilizable: uncontrollable mode "
-            f"{_format_mode(bad[0])} {_not_stable(sub)}"
-            + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else "")
-        )
+        f"Assumption {label} fails: {pair} is not {kind}: "
+        f"{'uncontrollable' if stab else 'unobservable'} mode {_format_mode(bad[0])} "
+        f"{_not_stable(sub)}" + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else "")
+        if bad
+        else ""
     )
-    return AssumptionCheck(
-        label, f"{pair} stabilizable", not bad, detail, tuple(bad), StabilizabilityError, pair
-    )
+    error = StabilizabilityError if stab else DetectabilityError
+    return AssumptionCheck(label, f"{pair} {kind}", not bad, detail, tuple(bad), error, pair)
+
+
+def _stabilizable(label, pair, sub: UnstableSubspaces, B) -> AssumptionCheck:
+    return _modes_check(label, pair, sub, sub.uncontrollable(B), "stabilizable")
 
 
 def _detectable(label, pair, C, sub: UnstableSubspaces) -> AssumptionCheck:
-    bad = sub.unobservable(C)
-    detail = (
-        ""
-        if not bad
-        else (
-            f"Assumption {label} fails: {pair} is not detectable: unobservable mode "
-            f"{_format_mode(bad[0])} {_not_stable(sub)}"
-            + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else "")
-        )
-    )
-    return AssumptionCheck(
-        label, f"{pair} detectable", not bad, detail, tuple(bad), DetectabilityError, pair
-    )
+    return _modes_check(label, pair, sub, sub.unobservable(C), "detectable")
 
 
 def _orthogonal(label, statement, matrix, got, want, scale) -> AssumptionCheck:

@@ -98,8 +98,7 @@ def c2d(
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> pd, patd = pg.c2d(plant, pattern, 0.1)
     >>> pd.dt, pd.A.round(12).tolist(), patd.Lam.tolist()
     (0.1, [[1.0, 0.1], [0.0, 1.0]], [[1.0]])

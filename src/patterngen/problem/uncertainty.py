@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arrays import frozen
 from ..errors import DimensionError, NonFiniteError, RobustnessError
 from .plant import GeneralizedPlant
 
@@ -157,10 +158,10 @@ the keys A, B2, C2 (perturbations of B1, C1, D1, D2 do not move the pattern mode
 
 
 def _matrix(value, where: str, shape: tuple[int, int]) -> np.ndarray:
-    if value is None:
-        return _readonly(np.zeros(shape))
+    """``value`` (None: zeros) as a read-only matrix of ``shape``, ``where`` naming it."""
+    M = np.zeros(shape) if value is None else value
     try:
-        M = np.array(value, dtype=float)
+        M = np.array(M, dtype=float)
     except (TypeError, ValueError) as e:
         raise DimensionError(f"{where} could not be read as a real matrix: {e}") from e
     if M.shape != shape:
@@ -170,13 +171,7 @@ def _matrix(value, where: str, shape: tuple[int, int]) -> np.ndarray:
     if not np.all(np.isfinite(M)):
         i, j = (int(v) for v in np.argwhere(~np.isfinite(M))[0])
         raise NonFiniteError(f"{where} has a non-finite entry [{i}, {j}] = {M[i, j]}")
-    return _readonly(M)
-
-
-def _readonly(M: np.ndarray) -> np.ndarray:
-    M = np.array(M, dtype=float)
-    M.setflags(write=False)
-    return M
+    return frozen(M)
 
 
 def uncertainty_directions(
@@ -282,7 +277,7 @@ def uncertainty_directions(
                 raise NonFiniteError(
                     f"the derivative of {k} with respect to {label!r} is not finite"
                 )
-        out.append(Direction(*(_readonly(D[k]) for k in KEYS), name=label, method=used))
+        out.append(Direction(*(frozen(D[k]) for k in KEYS), name=label, method=used))
     return tuple(out)
 
 

@@ -15,9 +15,9 @@ from __future__ import annotations
 import numpy as np
 
 from .._arrays import frozen
+from .._inputs import GRID_RTOL, impulse_list, initial_state, time_grid
 from ..analysis import closed_loop
 from ..errors import SimulationError
-from ._inputs import GRID_RTOL, impulse_list, initial_state, time_grid
 from .result import Simulation
 from .steady import closed_loop_eigenvectors, predict_steady_state_discrete
 

@@ -17,11 +17,11 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._arrays import frozen
+from .._inputs import GRID_RTOL, controller_state_names, impulse_list, initial_state, time_grid
 from ..analysis import closed_loop
 from ..errors import DimensionError
 from ..problem.pattern import TargetPattern
 from ..problem.plant import GeneralizedPlant
-from ._inputs import GRID_RTOL, controller_state_names, impulse_list, initial_state, time_grid
 from .result import Simulation, SteadyState
 from .steady import closed_loop_eigenvectors, predict_steady_state
 
@@ -91,8 +91,7 @@ def simulate_linear(
     The sliding block of Section II-B comes to rest where the optimal controller chose:
 
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> res = pg.design(plant, pattern, X=X, U=U)
     >>> sim = simulate_linear(plant, res.controller, np.linspace(0, 20, 201),
     ...                       impulses=[(0.0, [1.0, 0.0])], pattern=pattern, X=X)

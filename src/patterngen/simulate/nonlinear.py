@@ -16,12 +16,12 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .._arrays import frozen
+from .._inputs import GRID_RTOL, controller_state_names, impulse_list, initial_state, time_grid
 from ..analysis import controller_arrays
 from ..errors import DimensionError, SimulationError
 from ..generators import GeneratorController
 from ..problem.nonlinear import NonlinearPlant
 from ..problem.plant import GeneralizedPlant
-from ._inputs import GRID_RTOL, controller_state_names, impulse_list, initial_state, time_grid
 from .result import Simulation
 
 __all__ = ["simulate_nonlinear"]
@@ -80,8 +80,7 @@ def simulate_nonlinear(
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> res = pg.design(plant, pattern, X=X, U=U)
     >>> t = np.linspace(0, 10, 101)
     >>> a = simulate_nonlinear(plant, res.controller, t, impulses=[(0.0, [1.0, 0.0])])

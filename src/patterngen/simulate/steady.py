@@ -14,9 +14,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._arrays import as_matrix, frozen
+from .._inputs import GRID_RTOL, time_grid
 from ..analysis import check_admissible
 from ..errors import AdmissibilityError, DimensionError
-from ._inputs import GRID_RTOL, time_grid
 from .result import SteadyState
 
 __all__ = [

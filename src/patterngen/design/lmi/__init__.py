@@ -99,7 +99,7 @@ from ...errors import ConditioningWarning, MissingDependencyError, SolverError, 
 from ...timebase import require_continuous
 from ..accuracy import cost_floor, relative, warn_inaccurate
 from ..common import check_types, resolve_xu
-from ..result import DesignResult
+from ..result import DesignResult, generator_fields
 from .boundary import BACKOFFS, FALLBACK_EPS, REGULARIZATIONS, back_off, lemma4
 from .candidates import Run
 from .scaling import h2_preconditioner
@@ -176,8 +176,7 @@ def design_lmi(
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> res = pg.design(plant, pattern, X=X, U=U, method="lmi")
     >>> bool(abs(res.cost - 2 * np.sqrt(2)) < 1e-6)  # Theorem 2's 2√2
     True
@@ -352,13 +351,7 @@ def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves, run_sca
         pattern=pattern,
         method="lmi",
         cost=float(tc.cost),
-        X=frozen(X),
-        U=frozen(U),
-        Y=frozen(Y),
-        V=frozen(V),
-        Vtilde=frozen(Vtilde),
-        W=frozen(tc.W),
-        Z=frozen(tc.Z),
+        **generator_fields(plant, X, U, Y, V, Vtilde, tc.W),
         P=frozen(Pbar),
         Q=None,
         K=frozen(K),

@@ -56,8 +56,7 @@ def varrho(plant, X, U, Y, V, P, Q, D=None) -> tuple[float, float]:
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> res = pg.design(plant, pattern, X=X, U=U)
     >>> p, d = varrho(plant, X, U, res.Y, res.V, res.P, res.Q)
     >>> bool(abs(p - res.cost) < 1e-9 * res.cost and abs(p - d) < 1e-9 * p)

@@ -159,7 +159,9 @@ class LeastSquares:
         Precomputed (:func:`dual_part`).
     """
 
-    def __init__(self, A, B1, B2, C2, D2, Lam, P, K, Q, F, *, R_tilde=None, direct=False, dual=None):
+    def __init__(
+        self, A, B1, B2, C2, D2, Lam, P, K, Q, F, *, R_tilde=None, direct=False, dual=None
+    ):
         self.B1, self.B2, self.C2, self.D2 = B1, B2, C2, D2
         self.P, self.K, self.Q, self.F = P, K, Q, F
         self.direct = bool(direct)

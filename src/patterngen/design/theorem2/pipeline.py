@@ -52,7 +52,7 @@ from ...problem.plant import GeneralizedPlant
 from ...problem.regulator import RegulatorSolutionSet, dual_regulator_residual, solve_regulator
 from ..accuracy import WARN_ABOVE, cost_floor, independent_check, relative, warn_inaccurate
 from ..common import check_types, resolve_xu
-from ..result import DesignResult
+from ..result import DesignResult, generator_fields
 from .accuracy import COVER, theorem2_errors
 from .controller import controller_48
 from .cost import forms, varrho
@@ -198,8 +198,7 @@ def design_theorem2(
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> sampled, pat = pg.c2d(plant, pattern, 0.1)
     >>> res = design_theorem2(sampled, pat)
     >>> res.controller.dt, res.method
@@ -323,13 +322,8 @@ def design_at(
         pattern=pattern,
         method="riccati",
         cost=primal,
-        X=frozen(X),
-        U=frozen(U),
-        Y=frozen(Y),
-        V=frozen(V),
-        Vtilde=frozen(Vt),
-        W=frozen(Y @ plant.B1 + V @ plant.D2),  # (31); ρ_1 = W w_o in discrete time
-        Z=frozen(plant.C1 @ X + plant.D1 @ U),  # (12)
+        # W = Y B1 + V D2 (31); ρ_1 = W w_o in discrete time
+        **generator_fields(plant, X, U, Y, V, Vt, Y @ plant.B1 + V @ plant.D2),
         P=P,
         Q=Q,
         K=pair.K,

@@ -167,8 +167,7 @@ def export_c(
     --------
     >>> import tempfile, pathlib
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, pattern, X, U = double_integrator()
+    >>> plant, pattern, X, U = pg.examples.double_integrator()
     >>> res = pg.design(*pg.c2d(plant, pattern, 0.05))
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     exp = pg.export_c(res, pathlib.Path(tmp) / "ctrl.c")

@@ -12,32 +12,7 @@
 Importing this package does not import matplotlib; ``figures`` and ``animation`` do.
 """
 
-from .data import (
-    FPS,
-    ROMAN,
-    Fig3,
-    NonlinearAugmentation,
-    Replanning,
-    Run,
-    fig3,
-    measured_offset,
-    nonlinear_augmentation,
-    replanning,
-    summary,
-    theta_amplitude,
-)
+from . import data
+from .data import *  # noqa: F403 (the data's public names, listed once in data.__all__)
 
-__all__ = [
-    "FPS",
-    "ROMAN",
-    "Fig3",
-    "NonlinearAugmentation",
-    "Replanning",
-    "Run",
-    "fig3",
-    "measured_offset",
-    "nonlinear_augmentation",
-    "replanning",
-    "summary",
-    "theta_amplitude",
-]
+__all__ = list(data.__all__)

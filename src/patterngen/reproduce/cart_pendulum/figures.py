@@ -121,6 +121,12 @@ def _span(run: Run) -> tuple[float, float]:
     )
 
 
+def _traces(ax, j: int, rows) -> None:
+    """Plot state ``j`` of each ``(simulation, color key, line width, style, label)``."""
+    for sim, key, lw, ls, label in rows:
+        ax.plot(sim.t, sim.x[:, j], color=COLORS[key], lw=lw, ls=ls, label=label)
+
+
 def fig3(data: Fig3) -> Figure:
     """Fig. 3: the six patterns of Table I (top row c_o = 0, bottom row c_o = 1)."""
     spans = {name: _span(data.runs[name]) for name in ROMAN}
@@ -202,27 +208,14 @@ def fig5(rp: Replanning) -> Figure:
     ax_th, ax_x = fig.subplots(2, 1, sharex=True)
     tg = rp.target
     for ax, j, name, unit in ((ax_th, 0, "θ", "rad"), (ax_x, 2, "$x_c$", "m")):
-        ax.plot(
-            tg.t,
-            tg.x[:, j],
-            color=COLORS["target"],
-            lw=1.2,
-            ls="--",
-            label="target (11) after the 1st impulse",
-        )
-        ax.plot(
-            rp.regulator.sim.t,
-            rp.regulator.sim.x[:, j],
-            color=COLORS["regulator"],
-            lw=1.4,
-            label="regulator, (Y, V) = (0, 0)",
-        )
-        ax.plot(
-            rp.optimal.sim.t,
-            rp.optimal.sim.x[:, j],
-            color=COLORS["optimal"],
-            lw=1.4,
-            label="optimal (Y, V)",
+        _traces(
+            ax,
+            j,
+            (
+                (tg, "target", 1.2, "--", "target (11) after the 1st impulse"),
+                (rp.regulator.sim, "regulator", 1.4, "-", "regulator, (Y, V) = (0, 0)"),
+                (rp.optimal.sim, "optimal", 1.4, "-", "optimal (Y, V)"),
+            ),
         )
         plotting.mark_impulses(ax, rp.impulse_times)
         ax.set_ylabel(f"{name} [{unit}]")
@@ -294,27 +287,14 @@ def fig7(na: NonlinearAugmentation) -> Figure:
     tg, lin, hopf = na.target, na.linear.sim, na.hopf.sim
     times = [tk for tk, _ in hopf.impulses]
     for ax, j, name, unit in ((ax_th, 0, "θ", "rad"), (ax_x, 2, "$x_c$", "m")):
-        ax.plot(
-            tg.t,
-            tg.x[:, j],
-            color=COLORS["target"],
-            lw=1.1,
-            ls="--",
-            label="target (11) of (48) after the 1st impulse",
-        )
-        ax.plot(
-            lin.t,
-            lin.x[:, j],
-            color=COLORS["linear"],
-            lw=1.4,
-            label="(i) linear optimal controller (48)",
-        )
-        ax.plot(
-            hopf.t,
-            hopf.x[:, j],
-            color=COLORS["hopf"],
-            lw=1.4,
-            label="(ii) with nonlinear generator (54)",
+        _traces(
+            ax,
+            j,
+            (
+                (tg, "target", 1.1, "--", "target (11) of (48) after the 1st impulse"),
+                (lin, "linear", 1.4, "-", "(i) linear optimal controller (48)"),
+                (hopf, "hopf", 1.4, "-", "(ii) with nonlinear generator (54)"),
+            ),
         )
         if lin.stopped:
             ax.plot(lin.t[-1], lin.x[-1, j], "x", color=COLORS["linear"], ms=9, mew=2)

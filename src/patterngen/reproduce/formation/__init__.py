@@ -9,26 +9,7 @@
 Importing this package does not import matplotlib; ``figures`` does.
 """
 
-from .data import (
-    FormationDemo,
-    Rephasing,
-    Scaling,
-    mass_sampler,
-    rephasing,
-    run,
-    scaling,
-    spec_mapping,
-    summary,
-)
+from . import data
+from .data import *  # noqa: F403 (the data's public names, listed once in data.__all__)
 
-__all__ = [
-    "FormationDemo",
-    "Rephasing",
-    "Scaling",
-    "mass_sampler",
-    "rephasing",
-    "run",
-    "scaling",
-    "spec_mapping",
-    "summary",
-]
+__all__ = list(data.__all__)

@@ -247,21 +247,16 @@ def run(
             f"robustness ({samples} plants, masses ±{100 * spread:.0f} %) and ω sweep on "
             f"{engine.description}"
         )
-        rob = robustness(
-            res,
-            functools.partial(mass_sampler, f, spread),
-            samples,
-            engine.client,
-            workers=0 if engine.client is None else None,
-            seed=seed,
-        )
-        rob_robust = robustness(
-            robust_res,
-            functools.partial(mass_sampler, f, spread),
-            samples,
-            engine.client,
-            workers=0 if engine.client is None else None,
-            seed=seed,
+        rob, rob_robust = (
+            robustness(
+                design,
+                functools.partial(mass_sampler, f, spread),
+                samples,
+                engine.client,
+                workers=0 if engine.client is None else None,
+                seed=seed,
+            )
+            for design in (res, robust_res)
         )
         sw = sweep(
             build,

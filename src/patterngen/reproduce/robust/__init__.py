@@ -10,34 +10,7 @@
 Importing this package does not import matplotlib; ``figures`` does.
 """
 
-from .data import (
-    PERSIST,
-    Case,
-    LinearStudy,
-    NonlinearRun,
-    RobustDemo,
-    cart_pendulum_case,
-    cart_pendulum_plant,
-    formation_case,
-    nonlinear_case,
-    pendulum_designs,
-    pendulum_tradeoff,
-    run,
-    summary,
-)
+from . import data
+from .data import *  # noqa: F403 (the data's public names, listed once in data.__all__)
 
-__all__ = [
-    "PERSIST",
-    "Case",
-    "LinearStudy",
-    "NonlinearRun",
-    "RobustDemo",
-    "cart_pendulum_case",
-    "cart_pendulum_plant",
-    "formation_case",
-    "nonlinear_case",
-    "pendulum_designs",
-    "pendulum_tradeoff",
-    "run",
-    "summary",
-]
+__all__ = list(data.__all__)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import DimensionError, NonFiniteError, SimulationError
+from .errors import DimensionError, NonFiniteError, SimulationError
 
 #: Relative spacing tolerance for a grid to count as uniform, and for snapping an impulse
 #: time onto a grid point.
@@ -34,8 +34,16 @@ def time_grid(t) -> tuple[np.ndarray, float]:
     return t, dt
 
 
-def impulse_list(impulses, n_w: int, t: np.ndarray) -> tuple[tuple[float, np.ndarray], ...]:
-    """Sorted ``((t_k, w_o), …)`` with ``t[0] ≤ t_k ≤ t[-1]`` and ``w_o`` of length n_w."""
+def impulse_list(
+    impulses,
+    n_w: int,
+    t: np.ndarray,
+    hint: str = "w_o is the impulse of the plant's input w, not of a physical force",
+) -> tuple[tuple[float, np.ndarray], ...]:
+    """Sorted ``((t_k, w_o), …)`` with ``t[0] ≤ t_k ≤ t[-1]`` and ``w_o`` of length n_w.
+
+    ``hint`` ends the message of a wrong length (what w_o is, for the caller's plant).
+    """
     out = []
     for k, item in enumerate(impulses or ()):
         try:
@@ -49,8 +57,7 @@ def impulse_list(impulses, n_w: int, t: np.ndarray) -> tuple[tuple[float, np.nda
             raise SimulationError(f"impulses[{k}] could not be read as (time, vector): {e}") from e
         if w.size != n_w:
             raise DimensionError(
-                f"impulses[{k}] has w_o of length {w.size}, expected n_w = {n_w} "
-                "(w_o is the impulse of the plant's input w, not of a physical force)"
+                f"impulses[{k}] has w_o of length {w.size}, expected n_w = {n_w} ({hint})"
             )
         if not (np.isfinite(tk) and np.all(np.isfinite(w))):
             raise NonFiniteError(f"impulses[{k}] has a non-finite entry")
