@@ -146,6 +146,21 @@ class TimeBase:
         return sla.solve_continuous_lyapunov(A, -C)
 
 
+def _lyapunov_certificate(solve, residual, margin: float) -> bool:
+    """P = ``solve()`` is ≻ 0 with ``residual(P) + margin ‖P‖₂ < 1`` (the Lyapunov argument)."""
+    try:
+        with warnings.catch_warnings():  # scipy's note on near-axis eigenvalue pairs
+            warnings.simplefilter("ignore", RuntimeWarning)
+            P = solve()
+    except (np.linalg.LinAlgError, ValueError):
+        return False
+    P = (P + P.T) / 2
+    if not np.all(np.isfinite(P)):
+        return False
+    w = np.linalg.eigvalsh(P)
+    return bool(w[0] > 0 and residual(P) + margin * w[-1] < 1.0)
+
+
 class Continuous(TimeBase):
     """Continuous time (``dt = 0``): the paper's (1)–(5), (47); see the module docstring."""
 
@@ -180,18 +195,12 @@ class Continuous(TimeBase):
         give (S + E)P + P(S + E)ᵀ ≺ 0 for ‖E‖₂ ≤ rounding (Lyapunov). Unlike an eigenvalue
         bound it does not depend on how E aligns with ill-conditioned eigenvectors.
         """
-        try:
-            with warnings.catch_warnings():  # scipy's note on near-axis eigenvalue pairs
-                warnings.simplefilter("ignore", RuntimeWarning)
-                P = sla.solve_continuous_lyapunov(S, -np.eye(S.shape[0]))
-        except (np.linalg.LinAlgError, ValueError):
-            return False
-        P = (P + P.T) / 2
-        if not np.all(np.isfinite(P)):
-            return False
-        w = np.linalg.eigvalsh(P)
-        res = np.linalg.norm(S @ P + P @ S.T + np.eye(S.shape[0]), 2)
-        return bool(w[0] > 0 and res + 2 * rounding * w[-1] < 1.0)
+        eye = np.eye(S.shape[0])
+        return _lyapunov_certificate(
+            lambda: sla.solve_continuous_lyapunov(S, -eye),
+            lambda P: np.linalg.norm(S @ P + P @ S.T + eye, 2),
+            2 * rounding,
+        )
 
     @staticmethod
     def h2(As, Bs, Cs, Ds, scale: float) -> tuple[float, str]:
@@ -251,17 +260,12 @@ class Sampled(TimeBase):
         With P from ``S P Sᵀ − P = −I`` (Stein): P ≻ 0 and ``‖SPSᵀ − P + I‖₂ +
         (2‖S‖₂ + rounding) rounding ‖P‖₂ < 1`` give (S+E)P(S+E)ᵀ − P ≺ 0 for ‖E‖₂ ≤ rounding.
         """
-        try:
-            P = sla.solve_discrete_lyapunov(S, np.eye(S.shape[0]))
-        except (np.linalg.LinAlgError, ValueError):
-            return False
-        P = (P + P.T) / 2
-        if not np.all(np.isfinite(P)):
-            return False
-        w = np.linalg.eigvalsh(P)
-        res = np.linalg.norm(S @ P @ S.T - P + np.eye(S.shape[0]), 2)
-        s = np.linalg.norm(S, 2)
-        return bool(w[0] > 0 and res + (2 * s + rounding) * rounding * w[-1] < 1.0)
+        eye = np.eye(S.shape[0])
+        return _lyapunov_certificate(
+            lambda: sla.solve_discrete_lyapunov(S, eye),
+            lambda P: np.linalg.norm(S @ P @ S.T - P + eye, 2),
+            (2 * np.linalg.norm(S, 2) + rounding) * rounding,
+        )
 
     @staticmethod
     def h2(As, Bs, Cs, Ds, scale: float) -> tuple[float, str]:

@@ -19,6 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .._display import Summarized
 from ..errors import DimensionError
 from ..problem.pattern import TargetPattern
 from . import dft
@@ -63,7 +64,7 @@ class ControllerSymbols:
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class CirculantDesignResult:
+class CirculantDesignResult(Summarized):
     """A verified ring design (Theorem 2 through the block DFT).
 
     Attributes
@@ -204,9 +205,6 @@ class CirculantDesignResult:
             f"N={self.plant.N}, agent n={self.plant.agent_n}, r={self.pattern.r}, "
             f"support={list(self.support)})"
         )
-
-    def __str__(self) -> str:
-        return self.summary()
 
     def summary(self) -> str:
         """A readable multi-line summary."""

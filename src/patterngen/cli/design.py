@@ -63,14 +63,9 @@ def result_to_json(res: DesignResult) -> dict:
 
 def _xu_json(rep) -> dict:
     """The Problem 1 report (``--xu optimal``) as JSON."""
+    scalars = ("dimension", "symmetries", "cost", "cost_min_norm", "gradient_norm", "unbounded")
     return {
-        "dimension": rep.dimension,
-        "symmetries": rep.symmetries,
-        "cost": rep.cost,
-        "cost_min_norm": rep.cost_min_norm,
-        "gradient_norm": rep.gradient_norm,
-        "unbounded": rep.unbounded,
-        "radius": rep.radius,
+        **{k: getattr(rep, k) for k in (*scalars, "radius")},
         "refused": list(rep.refused),
         "theta": _matrix(np.atleast_2d(rep.theta))[0],
         "starts": [

@@ -1,4 +1,4 @@
-"""Input preparation shared by the design routes: (X, U) and the assumption checks."""
+"""Shared by the design routes: input checks, (X, U), and the named controller they return."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from ..problem.plant import GeneralizedPlant
 from ..problem.regulator import FEASIBILITY_RTOL, regulator_residual, solve_regulator
 from ..timebase import require_same_timebase
 
-__all__ = ["check_types", "resolve_xu"]
+__all__ = ["check_types", "named_controller", "resolve_xu"]
 
 
 def check_types(plant, pattern) -> None:
@@ -64,3 +64,22 @@ def resolve_xu(plant: GeneralizedPlant, pattern: TargetPattern, X, U, *, K=None,
                 matrix="(X, U)",
             )
     return X, U, res
+
+
+def named_controller(matrices, plant: GeneralizedPlant, states, name: str, *, measured="y"):
+    """``control.ss`` of ``(A_K, B_K, C_K, D_K)`` from ``measured`` (``"y"`` or ``"x"``) to u.
+
+    ``states`` lists ``(label, count)`` blocks, e.g. ``(("xhat", n), ("xi", r))`` gives
+    the states ``xhat[0], …, xi[r-1]``; the controller has the plant's ``dt``.
+    """
+    import control
+
+    n_in = plant.n_y if measured == "y" else plant.n
+    return control.ss(
+        *matrices,
+        inputs=[f"{measured}[{k}]" for k in range(n_in)],
+        outputs=[f"u[{k}]" for k in range(plant.n_u)],
+        states=[f"{label}[{i}]" for label, count in states for i in range(count)],
+        name=name,
+        dt=plant.dt,
+    )

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._arrays import frozen
+from .._display import Summarized
 from ..problem.pattern import TargetPattern, exp_trajectory, power_trajectory, sample_indices
 from ..problem.plant import GeneralizedPlant, state_feedback_plant
 
@@ -15,7 +16,7 @@ __all__ = ["DesignResult", "generator_fields", "loop_fields"]
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class DesignResult:
+class DesignResult(Summarized):
     """A verified pattern-generation controller and everything the theory says about it.
 
     Matrices use the paper's symbols; ``P, Q, K, F`` are 𝒫, 𝒬, 𝒦, 𝓕 of (47), with the
@@ -226,12 +227,6 @@ class DesignResult:
             f"accuracy={self.accuracy:.1e}, n={self.plant.n}, r={self.pattern.r}, "
             f"dt={self.plant.dt!r})"
         )
-
-    def __str__(self) -> str:
-        return self.summary()
-
-    def _repr_pretty_(self, printer, cycle) -> None:  # IPython / Jupyter: the summary
-        printer.text(self.summary() if not cycle else repr(self))
 
     def summary(self) -> str:
         """A readable multi-line summary (what ``patterngen design`` prints)."""

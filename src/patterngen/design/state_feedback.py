@@ -47,6 +47,8 @@ and the non-optimal (49), ``ξ̇ = Λξ, u = Uξ + 𝒦(x − Xξ)``, of cost ``
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import scipy.linalg as sla
 
@@ -58,7 +60,7 @@ from ..problem.plant import GeneralizedPlant, state_feedback_plant
 from ..problem.regulator import dual_regulator_residual
 from ..timebase import require_continuous
 from .accuracy import cost_floor, independent_check, warn_inaccurate
-from .common import check_types, resolve_xu
+from .common import check_types, named_controller, resolve_xu
 from .result import DesignResult, generator_fields, loop_fields
 from .theorem2.accuracy import COVER, RiccatiEffect
 
@@ -74,18 +76,8 @@ __all__ = [
 def full_information_plant(plant: GeneralizedPlant) -> GeneralizedPlant:
     """The plant with ``y = col(x, w)``, on which :func:`full_information` is evaluated."""
     n, nw = plant.n, plant.n_w
-    return GeneralizedPlant(
-        A=plant.A,
-        B1=plant.B1,
-        B2=plant.B2,
-        C1=plant.C1,
-        D1=plant.D1,
-        C2=np.vstack([np.eye(n), np.zeros((nw, n))]),
-        D2=np.vstack([np.zeros((n, nw)), np.eye(nw)]),
-        Cp=plant.Cp,
-        Dp=plant.Dp,
-        dt=plant.dt,
-    )
+    C2 = np.vstack([np.eye(n), np.zeros((nw, n))])
+    return dataclasses.replace(plant, C2=C2, D2=np.vstack([np.zeros((n, nw)), np.eye(nw)]))
 
 
 def design_state_feedback(
@@ -200,22 +192,14 @@ def optimal_Y(P, X):
 
 def _eta_controller(plant, pattern, X, U, Y, V, K):
     """Corollary 1's controller from x to u, states η (u substituted into η̇)."""
-    import control
-
     N = U - K @ X  # U − 𝒦X
     Dk = N @ Y + K  # u = (U − 𝒦X)(Yx − η) + 𝒦x
     Ck = -N
     Ak = pattern.Lam - Y @ plant.B2 @ N  # η̇ = Λη + Y B2 u − V x
     Bk = Y @ plant.B2 @ Dk - V
-    return control.ss(
-        Ak,
-        Bk,
-        Ck,
-        Dk,
-        inputs=[f"x[{i}]" for i in range(plant.n)],
-        outputs=[f"u[{k}]" for k in range(plant.n_u)],
-        states=[f"eta[{j}]" for j in range(pattern.r)],
-        name="state_feedback_corollary_1",
+    states = (("eta", pattern.r),)
+    return named_controller(
+        (Ak, Bk, Ck, Dk), plant, states, "state_feedback_corollary_1", measured="x"
     )
 
 

@@ -12,6 +12,7 @@ doi:10.1109/TAC.2023.3326866.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -358,16 +359,4 @@ def state_feedback_plant(plant: GeneralizedPlant) -> GeneralizedPlant:
     >>> state_feedback_plant(double_integrator()[0]).C2.tolist()
     [[1.0, 0.0], [0.0, 1.0]]
     """
-    n = plant.n
-    return GeneralizedPlant(
-        A=plant.A,
-        B1=plant.B1,
-        B2=plant.B2,
-        C1=plant.C1,
-        D1=plant.D1,
-        C2=np.eye(n),
-        D2=np.zeros((n, plant.n_w)),
-        Cp=plant.Cp,
-        Dp=plant.Dp,
-        dt=plant.dt,
-    )
+    return dataclasses.replace(plant, C2=np.eye(plant.n), D2=np.zeros((plant.n, plant.n_w)))

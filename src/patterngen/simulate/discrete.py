@@ -36,10 +36,8 @@ def simulate_discrete(
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
     >>> from patterngen.simulate import simulate_linear
-    >>> plant, pattern, X, U = double_integrator()
-    >>> pd, patd = pg.c2d(plant, pattern, 0.1)
+    >>> pd, patd = pg.c2d(*pg.examples.double_integrator()[:2], 0.1)
     >>> res = pg.design(pd, patd)
     >>> sim = simulate_linear(pd, res.controller, np.arange(0, 300) * 0.1,
     ...                       impulses=[(0.0, [1.0, 0.0])], pattern=patd, X=res.X)

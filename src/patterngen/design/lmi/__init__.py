@@ -98,7 +98,7 @@ from ..._arrays import frozen
 from ...errors import ConditioningWarning, MissingDependencyError, SolverError, VerificationError
 from ...timebase import require_continuous
 from ..accuracy import cost_floor, relative, warn_inaccurate
-from ..common import check_types, resolve_xu
+from ..common import check_types, named_controller, resolve_xu
 from ..result import DesignResult, generator_fields
 from .boundary import BACKOFFS, FALLBACK_EPS, REGULARIZATIONS, back_off, lemma4
 from .candidates import Run
@@ -296,8 +296,6 @@ def _import_cvxpy():
 
 
 def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves, run_scale):
-    import control
-
     tc = best["tc"]
     adm = tc.admissibility
     poles = np.concatenate([adm.pattern_eigenvalues, adm.transient_eigenvalues])
@@ -320,17 +318,8 @@ def _result(plant, pattern, X, U, reg, best, beta, gap, seconds, solves, run_sca
     K = scaling.su[:, None] * phi.K @ Ti  # u = S_u K̃ T_s⁻¹ x
     Pbar = Ti.T @ phi.Pbar @ Ti
     Vtilde = -theta[5] / scaling.sy[None, :]  # −D_θ2, as a gain on y (not ỹ = S_y⁻¹y)
-    Ak, Bk, Ck, Dk = best["ctrl"]
-    controller = control.ss(
-        Ak,
-        Bk,
-        Ck,
-        Dk,
-        inputs=[f"y[{k}]" for k in range(plant.n_y)],
-        outputs=[f"u[{k}]" for k in range(plant.n_u)],
-        states=[f"q[{i}]" for i in range(plant.n)] + [f"xi[{j}]" for j in range(pattern.r)],
-        name="pattern_controller_lmi",
-    )
+    states = (("q", plant.n), ("xi", pattern.r))
+    controller = named_controller(best["ctrl"], plant, states, "pattern_controller_lmi")
     details = {
         **common,
         "lmi_margin": sol["margin"],

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..common import named_controller
+
 __all__ = ["controller_48", "controller_48_matrices", "controller_48d_matrices"]
 
 
@@ -69,8 +71,6 @@ def controller_48(plant, pattern, X, U, K, F, Vtilde, *, name: str = "pattern_co
     inputs ``y[k]``; outputs ``u[l]``. For a discrete plant the system has the plant's
     ``dt`` and is (48d) with the direct term ``D`` (zero when omitted).
     """
-    import control
-
     if plant.discrete:
         D = np.zeros((plant.n_u, plant.n_y)) if D is None else D
         Ak, Bk, Ck, Dk = controller_48d_matrices(
@@ -80,14 +80,4 @@ def controller_48(plant, pattern, X, U, K, F, Vtilde, *, name: str = "pattern_co
         Ak, Bk, Ck, Dk = controller_48_matrices(
             plant.A, plant.B2, plant.C2, pattern.Lam, X, U, K, F, Vtilde
         )
-    return control.ss(
-        Ak,
-        Bk,
-        Ck,
-        Dk,
-        inputs=[f"y[{k}]" for k in range(plant.n_y)],
-        outputs=[f"u[{k}]" for k in range(plant.n_u)],
-        states=[f"xhat[{i}]" for i in range(plant.n)] + [f"xi[{j}]" for j in range(pattern.r)],
-        name=name,
-        dt=plant.dt,
-    )
+    return named_controller((Ak, Bk, Ck, Dk), plant, (("xhat", plant.n), ("xi", pattern.r)), name)

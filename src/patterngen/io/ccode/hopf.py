@@ -152,8 +152,7 @@ def discrete_hopf(obj, amplitude, mu) -> DiscreteHopf:
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, _, _, _ = double_integrator()
+    >>> plant = pg.examples.double_integrator()[0]
     >>> pd, pat = pg.c2d(plant, pg.oscillation(1.0, [1.0], [0.0]), 0.1)
     >>> hopf = discrete_hopf(pg.design(pd, pat), amplitude=0.5, mu=2.0)
     >>> hopf.xi, round(hopf.h[0] * hopf.a2[0], 12), round(hopf.angle[0], 12)
@@ -243,8 +242,7 @@ def simulate_hopf_discrete(
     Examples
     --------
     >>> import patterngen as pg
-    >>> from patterngen.examples import double_integrator
-    >>> plant, _, _, _ = double_integrator()
+    >>> plant = pg.examples.double_integrator()[0]
     >>> pd, pat = pg.c2d(plant, pg.oscillation(1.0, [1.0], [0.0]), 0.1)
     >>> res = pg.design(pd, pat)
     >>> sim = simulate_hopf_discrete(res, amplitude=0.5, mu=2.0, steps=3000, w0=[1.0, 0.0])

@@ -104,20 +104,9 @@ def locality_figure(demo: RingShowcase) -> Figure:
     fig = Figure(figsize=(10.0, 4.2), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     d = rep.decay
-    ax1.semilogy(
-        d.distance,
-        np.maximum(d.K, 1e-17),
-        "o-",
-        ms=3,
-        label=r"$\|\mathcal{K}_o\| \,/\, \|\mathcal{K}_0\|$",
-    )
-    ax1.semilogy(
-        d.distance,
-        np.maximum(d.F, 1e-17),
-        "s-",
-        ms=3,
-        label=r"$\|\mathcal{F}_o\| \,/\, \|\mathcal{F}_0\|$",
-    )
+    for decay, style, gain in ((d.K, "o-", "K"), (d.F, "s-", "F")):
+        label = rf"$\|\mathcal{{{gain}}}_o\| \,/\, \|\mathcal{{{gain}}}_0\|$"
+        ax1.semilogy(d.distance, np.maximum(decay, 1e-17), style, ms=3, label=label)
     rates = f"e^(−{d.rate_K:.2f}|o|) and e^(−{d.rate_F:.2f}|o|)"
     ax1.set(xlabel="distance |o| between agents", ylabel="relative block norm",
             title=f"the gains decay like {rates}")  # fmt: skip

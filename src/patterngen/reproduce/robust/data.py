@@ -22,7 +22,7 @@ nonlinear runs report, per mass: whether the pendulum fell, the late pattern err
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import scipy.linalg as sla
@@ -253,18 +253,9 @@ class NonlinearRun:
         return self.fell_at is None and self.pattern_error < PERSIST
 
     def to_dict(self) -> dict:
-        """Plain numbers."""
-        return {
-            "design": self.design,
-            "controller": self.controller,
-            "mass": self.mass,
-            "fell_at": self.fell_at,
-            "pattern_error": self.pattern_error,
-            "frequency": self.frequency,
-            "amplitude": self.amplitude,
-            "a_o": self.a_o,
-            "persists": self.persists,
-        }
+        """Plain numbers: every field but the simulation, and ``persists``."""
+        plain = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "sim"}
+        return {**plain, "persists": self.persists}
 
 
 def nonlinear_case(

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...._display import Summarized
 from ....errors import VerificationError
 from .constraints import charpoly_drift
 
@@ -51,7 +52,7 @@ class DirectionDrift:
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class RobustnessReport:
+class RobustnessReport(Summarized):
     """What a robust design (``pg.design(..., robust_to=...)``) achieved, and its price.
 
     Attributes
@@ -107,9 +108,6 @@ class RobustnessReport:
             f"cost_nominal={self.cost_nominal:.10g}, residual={self.residual:.1e})"
         )
 
-    def __str__(self) -> str:
-        return self.summary()
-
     def summary(self) -> str:
         """Lines for :meth:`DesignResult.summary` (what ``print(report)`` shows)."""
         K = len(self.robust)
@@ -154,17 +152,11 @@ class RobustnessReport:
                 "drift": d.drift,
             }
 
+        scalars = ("cost", "cost_nominal", "price", "free_parameters", "equations")
         return {
             "eigenvalues": cplx(self.eigenvalues),
             "order": self.order.tolist(),
-            "cost": self.cost,
-            "cost_nominal": self.cost_nominal,
-            "price": self.price,
-            "free_parameters": self.free_parameters,
-            "equations": self.equations,
-            "constraints": self.constraints,
-            "weight": self.weight,
-            "residual": self.residual,
+            **{k: getattr(self, k) for k in (*scalars, "constraints", "weight", "residual")},
             "robust": [drift(d) for d in self.robust],
             "nominal": [drift(d) for d in self.nominal],
         }
