@@ -199,12 +199,11 @@ class CirculantDesignResult(Summarized):
         return dense_controller(self)
 
     # -- readable output -----------------------------------------------------------------
-    def __repr__(self) -> str:
-        return (
-            f"CirculantDesignResult(cost={self.cost:.10g}, accuracy={self.accuracy:.1e}, "
-            f"N={self.plant.N}, agent n={self.plant.agent_n}, r={self.pattern.r}, "
-            f"support={list(self.support)})"
-        )
+    def _headline(self) -> tuple[str, ...]:
+        p = self.plant
+        size = f"N={p.N}, agent n={p.agent_n}, r={self.pattern.r}"
+        return (f"cost={self.cost:.10g}", f"accuracy={self.accuracy:.1e}", size,
+                f"support={list(self.support)}")  # fmt: skip
 
     def summary(self) -> str:
         """A readable multi-line summary."""

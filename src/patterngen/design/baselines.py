@@ -172,7 +172,6 @@ def baseline(
         controller=controller,
         **loop_fields(tc.admissibility),
         residuals=residuals,
-        verification="full",
         details={"cost_varrho": primal, "cost_dual": dual, "cost_h2": h2},
         accuracy=accuracy,
     )

@@ -15,7 +15,7 @@ from ..problem.plant import GeneralizedPlant, state_feedback_plant
 __all__ = ["DesignResult", "generator_fields", "loop_fields"]
 
 
-@dataclass(frozen=True, eq=False, repr=False)
+@dataclass(frozen=True, eq=False, repr=False, kw_only=True)
 class DesignResult(Summarized):
     """A verified pattern-generation controller and everything the theory says about it.
 
@@ -94,14 +94,14 @@ class DesignResult(Summarized):
     W: np.ndarray
     Z: np.ndarray
     P: np.ndarray | None
-    Q: np.ndarray | None
+    Q: np.ndarray | None = None
     K: np.ndarray | None
-    F: np.ndarray | None
+    F: np.ndarray | None = None
     controller: object
     closed_loop_poles: np.ndarray
     Y_cl: np.ndarray
     residuals: Mapping[str, float]
-    verification: str
+    verification: str = "full"
     details: Mapping[str, float] = field(default_factory=dict)
     accuracy: float = float("nan")
     xu: object | None = None
@@ -221,11 +221,14 @@ class DesignResult(Summarized):
             name="closed loop",
         )
 
-    def __repr__(self) -> str:
+    def _headline(self) -> tuple[str, ...]:
         return (
-            f"DesignResult(method={self.method!r}, cost={self.cost:.10g}, "
-            f"accuracy={self.accuracy:.1e}, n={self.plant.n}, r={self.pattern.r}, "
-            f"dt={self.plant.dt!r})"
+            f"method={self.method!r}",
+            f"cost={self.cost:.10g}",
+            f"accuracy={self.accuracy:.1e}",
+            f"n={self.plant.n}",
+            f"r={self.pattern.r}",
+            f"dt={self.plant.dt!r}",
         )
 
     def summary(self) -> str:

@@ -155,13 +155,10 @@ def design_state_feedback(
         # no output injection; ρ_o = Y B1 w_o (Corollary 1)
         **generator_fields(plant, X, U, Y, V, np.zeros((pattern.r, plant.n)), Y @ B1),
         P=P,
-        Q=None,
         K=K,
-        F=None,
         controller=controller,
         **loop_fields(tc.admissibility),
         residuals=residuals,
-        verification="full",
         details={"cost_49": cost_49, "cost_reduction": cost_49 - cost},
         accuracy=accuracy,
     )

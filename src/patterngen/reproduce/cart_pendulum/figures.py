@@ -121,10 +121,21 @@ def _span(run: Run) -> tuple[float, float]:
     )
 
 
-def _traces(ax, j: int, rows) -> None:
-    """Plot state ``j`` of each ``(simulation, color key, line width, style, label)``."""
-    for sim, key, lw, ls, label in rows:
-        ax.plot(sim.t, sim.x[:, j], color=COLORS[key], lw=lw, ls=ls, label=label)
+def _state_panels(fig: Figure, rows, impulse_times):
+    """θ (top) and x_c (bottom) of each ``(simulation, color key, width, style, label)``.
+
+    A run that stopped (the pendulum fell) is marked with a cross; returns both axes.
+    """
+    axes = fig.subplots(2, 1, sharex=True)
+    for ax, j, name, unit in zip(axes, (0, 2), ("θ", "$x_c$"), ("rad", "m"), strict=True):
+        for sim, key, lw, ls, label in rows:
+            ax.plot(sim.t, sim.x[:, j], color=COLORS[key], lw=lw, ls=ls, label=label)
+            if getattr(sim, "stopped_at", None) is not None:
+                ax.plot(sim.t[-1], sim.x[-1, j], "x", color=COLORS[key], ms=9, mew=2)
+        plotting.mark_impulses(ax, impulse_times)
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.grid(alpha=0.3)
+    return axes
 
 
 def fig3(data: Fig3) -> Figure:
@@ -205,21 +216,12 @@ def fig4(rp: Replanning) -> Figure:
 def fig5(rp: Replanning) -> Figure:
     """Fig. 5: θ(t) and x_c(t), optimal (blue) vs regulator (red), target (11) in black."""
     fig = Figure(figsize=(11, 6.4), layout="constrained")
-    ax_th, ax_x = fig.subplots(2, 1, sharex=True)
-    tg = rp.target
-    for ax, j, name, unit in ((ax_th, 0, "θ", "rad"), (ax_x, 2, "$x_c$", "m")):
-        _traces(
-            ax,
-            j,
-            (
-                (tg, "target", 1.2, "--", "target (11) after the 1st impulse"),
-                (rp.regulator.sim, "regulator", 1.4, "-", "regulator, (Y, V) = (0, 0)"),
-                (rp.optimal.sim, "optimal", 1.4, "-", "optimal (Y, V)"),
-            ),
-        )
-        plotting.mark_impulses(ax, rp.impulse_times)
-        ax.set_ylabel(f"{name} [{unit}]")
-        ax.grid(alpha=0.3)
+    rows = (
+        (rp.target, "target", 1.2, "--", "target (11) after the 1st impulse"),
+        (rp.regulator.sim, "regulator", 1.4, "-", "regulator, (Y, V) = (0, 0)"),
+        (rp.optimal.sim, "optimal", 1.4, "-", "optimal (Y, V)"),
+    )
+    ax_th, ax_x = _state_panels(fig, rows, rp.impulse_times)
     (o1, o2), (_, r2) = rp.offsets["optimal"], rp.offsets["regulator"]
     ax_x.axhline(
         o1,
@@ -283,24 +285,13 @@ def fig6(na: NonlinearAugmentation) -> Figure:
 def fig7(na: NonlinearAugmentation) -> Figure:
     """Fig. 7: θ(t), x_c(t) on the nonlinear plant: linear (green), with (54) (blue), target."""
     fig = Figure(figsize=(11, 6.4), layout="constrained")
-    ax_th, ax_x = fig.subplots(2, 1, sharex=True)
     tg, lin, hopf = na.target, na.linear.sim, na.hopf.sim
-    times = [tk for tk, _ in hopf.impulses]
-    for ax, j, name, unit in ((ax_th, 0, "θ", "rad"), (ax_x, 2, "$x_c$", "m")):
-        _traces(
-            ax,
-            j,
-            (
-                (tg, "target", 1.1, "--", "target (11) of (48) after the 1st impulse"),
-                (lin, "linear", 1.4, "-", "(i) linear optimal controller (48)"),
-                (hopf, "hopf", 1.4, "-", "(ii) with nonlinear generator (54)"),
-            ),
-        )
-        if lin.stopped:
-            ax.plot(lin.t[-1], lin.x[-1, j], "x", color=COLORS["linear"], ms=9, mew=2)
-        plotting.mark_impulses(ax, times)
-        ax.set_ylabel(f"{name} [{unit}]")
-        ax.grid(alpha=0.3)
+    rows = (
+        (tg, "target", 1.1, "--", "target (11) of (48) after the 1st impulse"),
+        (lin, "linear", 1.4, "-", "(i) linear optimal controller (48)"),
+        (hopf, "hopf", 1.4, "-", "(ii) with nonlinear generator (54)"),
+    )
+    ax_th, ax_x = _state_panels(fig, rows, [tk for tk, _ in hopf.impulses])
     for sign in (1, -1):
         ax_th.axhline(
             sign * na.a_o,

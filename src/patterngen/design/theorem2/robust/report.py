@@ -100,12 +100,15 @@ class RobustnessReport(Summarized):
         """cost / cost_nominal − 1, the relative price of robustness."""
         return self.cost / self.cost_nominal - 1.0 if self.cost_nominal > 0 else 0.0
 
-    def __repr__(self) -> str:
+    def _headline(self) -> tuple[str, ...]:
         how = "constrained" if self.weight is None else f"robust_weight={self.weight:.4g}"
         return (
-            f"RobustnessReport({len(self.robust)} direction(s), {how}, constraints="
-            f"{self.constraints}/{self.free_parameters}, cost={self.cost:.10g}, "
-            f"cost_nominal={self.cost_nominal:.10g}, residual={self.residual:.1e})"
+            f"{len(self.robust)} direction(s)",
+            how,
+            f"constraints={self.constraints}/{self.free_parameters}",
+            f"cost={self.cost:.10g}",
+            f"cost_nominal={self.cost_nominal:.10g}",
+            f"residual={self.residual:.1e}",
         )
 
     def summary(self) -> str:
