@@ -2,11 +2,26 @@
 
 from __future__ import annotations
 
-__all__ = ["Summarized"]
+__all__ = ["OneLine", "Summarized"]
 
 
-class Summarized:
-    """Mixin: ``repr`` is one line of ``_headline()``; ``str`` and Jupyter give ``summary()``.
+class OneLine:
+    """Mixin: ``repr`` is ``Name(item, item, …)`` of the items ``_headline()`` returns.
+
+    (Dataclasses using it pass ``repr=False``.)
+    """
+
+    __slots__ = ()
+
+    def _headline(self) -> tuple[str, ...]:  # pragma: no cover - every subclass defines it
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({', '.join(self._headline())})"
+
+
+class Summarized(OneLine):
+    """Mixin: a one-line ``repr`` (:class:`OneLine`); ``str`` and Jupyter give ``summary()``.
 
     Examples
     --------
@@ -24,14 +39,8 @@ class Summarized:
 
     __slots__ = ()
 
-    def _headline(self) -> tuple[str, ...]:  # pragma: no cover - every subclass defines it
-        raise NotImplementedError
-
     def summary(self) -> str:  # pragma: no cover - every subclass defines it
         raise NotImplementedError
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({', '.join(self._headline())})"
 
     def __str__(self) -> str:
         return self.summary()

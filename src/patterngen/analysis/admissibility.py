@@ -23,6 +23,7 @@ from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
 from .. import timebase
+from .._display import OneLine
 from ..problem.pattern import TargetPattern
 from ..problem.plant import GeneralizedPlant
 from ..timebase import require_same_timebase
@@ -40,7 +41,7 @@ RANK_COND_MAX = 1e9
 
 
 @dataclass(frozen=True, repr=False)
-class AdmissibilityReport:
+class AdmissibilityReport(OneLine):
     """The outcome of the admissibility test (3) for one controller.
 
     Attributes
@@ -75,12 +76,9 @@ class AdmissibilityReport:
     transient_eigenvalues: np.ndarray
     rounding_bound: float = float("nan")
 
-    def __repr__(self) -> str:
-        why = f", condition={self.condition!r}, reason={self.reason!r}" if self.reason else ""
-        return (
-            f"AdmissibilityReport(admissible={self.admissible}{why}, "
-            f"rounding_bound={self.rounding_bound:.1e})"
-        )
+    def _headline(self) -> tuple[str, ...]:
+        why = (f"condition={self.condition!r}", f"reason={self.reason!r}") if self.reason else ()
+        return (f"admissible={self.admissible}", *why, f"rounding_bound={self.rounding_bound:.1e}")
 
 
 def check_admissible(

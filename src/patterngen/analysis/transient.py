@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import timebase
+from .._display import OneLine
 from ..problem.pattern import TargetPattern
 from ..problem.plant import GeneralizedPlant
 from .accuracy import COVER, transient_error
@@ -35,7 +36,7 @@ __all__ = ["TransientCost", "transient_cost"]
 
 
 @dataclass(frozen=True, repr=False)
-class TransientCost:
+class TransientCost(OneLine):
     """γ(K̊) = ‖𝔉_s‖²₂ of (5), or why it is undefined or infinite.
 
     Attributes
@@ -85,13 +86,11 @@ class TransientCost:
             return math.nan
         return self.error / abs(self.cost) if self.cost else (0.0 if not self.error else math.inf)
 
-    def __repr__(self) -> str:
+    def _headline(self) -> tuple[str, ...]:
         cost = "None" if self.cost is None else f"{self.cost:.10g}"
-        why = f", reason={self.reason!r}" if self.reason else ""
-        return (
-            f"TransientCost(cost={cost}, admissible={self.admissible}{why}, "
-            f"accuracy={self.accuracy:.1e})"
-        )
+        why = (f"reason={self.reason!r}",) if self.reason else ()
+        accuracy = f"accuracy={self.accuracy:.1e}"
+        return (f"cost={cost}", f"admissible={self.admissible}", *why, accuracy)
 
 
 def transient_cost(

@@ -223,20 +223,10 @@ def fig5(rp: Replanning) -> Figure:
     )
     ax_th, ax_x = _state_panels(fig, rows, rp.impulse_times)
     (o1, o2), (_, r2) = rp.offsets["optimal"], rp.offsets["regulator"]
-    ax_x.axhline(
-        o1,
-        color=COLORS["offset"],
-        lw=0.9,
-        ls="-.",
-        label=f"$o_c$ after the 1st impulse: {o1:.2f} m (regulator after the 2nd: {r2:.2f} m)",
-    )
-    ax_x.axhline(
-        o2,
-        color=COLORS["new_offset"],
-        lw=0.9,
-        ls="-.",
-        label=f"new $o_c$ of the optimal controller after the 2nd impulse: {o2:.2f} m",
-    )
+    first = f"$o_c$ after the 1st impulse: {o1:.2f} m (regulator after the 2nd: {r2:.2f} m)"
+    second = f"new $o_c$ of the optimal controller after the 2nd impulse: {o2:.2f} m"
+    for level, key, label in ((o1, "offset", first), (o2, "new_offset", second)):
+        ax_x.axhline(level, color=COLORS[key], lw=0.9, ls="-.", label=label)
     handles, labels = ax_th.get_legend_handles_labels()
     more = ax_x.get_legend_handles_labels()
     plotting.figure_legend(
