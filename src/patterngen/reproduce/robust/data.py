@@ -31,10 +31,10 @@ from scipy.optimize import linear_sum_assignment, minimize_scalar
 from ...analysis import closed_loop
 from ...design import DesignResult, baseline, design, uncertainty_directions
 from ...generators import HopfBlock, PatternGenerator, RateBlock, augment
-from ...nonlinear_plant import NonlinearPlant
 from ...parallel import RobustnessResult, robustness
 from ...parallel.tradeoff import robust_tradeoff
-from ...plant import GeneralizedPlant
+from ...problem.nonlinear import NonlinearPlant
+from ...problem.plant import GeneralizedPlant
 from ...simulate import Simulation, simulate_nonlinear
 from ...systems import cart_pendulum as cp
 from ...systems import cart_pendulum_nonlinear as cpn

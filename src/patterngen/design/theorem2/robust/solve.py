@@ -194,7 +194,7 @@ def _infeasible(rank, equations, K, m, r) -> RobustnessError:
 def robust_problem(plant, pattern, form, robust_to, robust_weight) -> RobustProblem | None:
     """The :class:`RobustProblem` of a design, or None for ``robust_to`` None or empty.
 
-    ``form`` is the plant's :class:`~patterngen.normalize.RegularForm`.
+    ``form`` is the plant's :class:`~patterngen.problem.normalize.RegularForm`.
 
     Raises
     ------
