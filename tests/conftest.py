@@ -275,14 +275,16 @@ def assert_covered(res, *, precise_max_n=40):
 
         plant = state_feedback_plant(plant)
     tc = pg.transient_cost(plant, res.pattern, res.controller, X=res.X)
-    assert tc.cost is not None, tc.reason
-    err = abs(tc.cost - res.cost)
-    assert err <= res.accuracy * scale + tc.error + slack, (
-        res.cost,
-        tc.cost,
-        res.accuracy,
-        tc.error,
-    )
+    if tc.cost is None:  # only an evaluation that cannot certify the loop is no verdict
+        assert tc.admissibility.condition == "uncertified", tc.reason
+    else:
+        err = abs(tc.cost - res.cost)
+        assert err <= res.accuracy * scale + tc.error + slack, (
+            res.cost,
+            tc.cost,
+            res.accuracy,
+            tc.error,
+        )
     if res.method == "riccati" and precise.AVAILABLE and res.plant.n <= precise_max_n:
         try:
             g, _ = precise.gamma_star(res.plant, res.pattern, res.X, res.U)

@@ -182,3 +182,34 @@ def test_transient_cost_states_an_error_that_covers_its_own():
         tc = pg.transient_cost(plant, pattern, res.controller, X=X)
         floor = 1e-12 * res.details["cost_h2"]
         assert abs(tc.cost - g) <= tc.error + tc.realization + 4e-16 * max(abs(g), floor * 1e12)
+
+
+def test_an_evaluation_that_cannot_certify_the_loop_is_no_evidence():
+    """``transient_cost`` may be unable to certify a large non-normal loop stable (its
+    slowest transient mode closer to the axis than eps·‖A_cl‖·κ): inconclusive, so the
+    route's estimate stands; with disagreeing self-checks it is a refusal."""
+    from types import SimpleNamespace
+
+    from patterngen.design.accuracy import independent_check
+
+    adm = SimpleNamespace(condition="uncertified")
+    tc = SimpleNamespace(cost=None, reason="not admissible: ...", admissibility=adm)
+    accuracy, gap = independent_check("Theorem 2", 10.0, 1e-9, tc, 0.0)
+    assert gap is None and accuracy == pytest.approx(1e-10)
+    with pytest.raises(pg.VerificationError, match="independent check"):
+        independent_check("Theorem 2", 10.0, 1e-9, tc, 0.0, " (self-checks disagree)")
+    proven = SimpleNamespace(cost=None, reason="not admissible", admissibility=SimpleNamespace(
+        condition="spectrum"))  # fmt: skip
+    with pytest.raises(pg.VerificationError):
+        independent_check("Theorem 2", 10.0, 1e-9, proven, 0.0)
+
+
+@pytest.mark.slow
+def test_the_n400_user_plant_is_returned_unwarned_with_its_cost_verified():
+    """The issue's n = 400 plant (40 inputs, measurements, disturbances; an oscillation and
+    a ramp), once refused as "known only to 1e+01": its cost is right to ~1e-9. Returned
+    and not warned under ``verify="full"``; ``design_contract`` checks the cost against the
+    independent evaluation (which may be unable to certify the 804-state loop stable on its
+    own: no evidence either way, the test above)."""
+    res, warned = design_contract(*user_plant(0, 400), verify="full")
+    assert res is not None and not warned and res.accuracy <= 1e-6

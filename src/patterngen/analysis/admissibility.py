@@ -49,7 +49,10 @@ class AdmissibilityReport(OneLine):
     admissible : bool
     condition : str
         ``""`` when admissible, else the failing condition: ``"spectrum"`` (a transient
-        mode is not in C₋), ``"pattern modes"`` (the r slowest modes are not eig(Λ)),
+        mode is not in C₋), ``"uncertified"`` (every computed transient mode is stable,
+        but one is closer to the boundary than its computed value is accurate and no
+        Lyapunov certificate covers the rounding: *not proven* unstable, not proven
+        stable either), ``"pattern modes"`` (the r slowest modes are not eig(Λ)),
         ``"eigenstructure"`` (no X_cl with A_cl X_cl = X_cl Λ of full rank),
         ``"pattern output"`` (Π ≠ H X_cl) or ``"state pattern"`` (x-part of X_cl ≠ X).
     reason : str
@@ -167,7 +170,7 @@ def analyze(plant, pattern, cl: ClosedLoop, X):
     rounding = STABILITY_FACTOR * np.finfo(float).eps * float(np.linalg.norm(A))
     if uncertain and not split.certified_stable(S22, rounding):
         return _fail(
-            "spectrum",
+            "uncertified",
             f"besides the r = {r} pattern modes the closed loop has the mode "
             f"{_fmt(tra[0])}, which is not certified {split.region}: it is closer to the "
             f"boundary than the accuracy {uncertain:.2g} of its computed value "

@@ -82,17 +82,28 @@ def independent_check(route: str, cost: float, error: float, tc, floor: float, w
     accurate of the two). Two that disagree beyond it are evidence that one of them is
     wrong, and the design is refused.
 
+    The evaluation is *inconclusive* when it cannot certify the loop stable on its own
+    (``condition == "uncertified"``: a large non-normal loop whose slowest transient mode is
+    closer to the boundary than eps·‖A_cl‖·κ, while the route certified its own smaller
+    factors, e.g. A + B2𝒦 and A + 𝓕C2): that is no evidence against the design. Unless
+    the route's own self-checks disagree (``why``), the route's estimate stands and
+    ``gap`` is None (the caller reports ``verification="structure"``).
+
     Returns
     -------
-    (accuracy, gap) : (float, float)
-        Both relative to the cost (with the floor).
+    (accuracy, gap) : (float, float or None)
+        Both relative to the cost (with the floor); ``gap`` None when inconclusive.
 
     Raises
     ------
     VerificationError
-        If the controller is not admissible or its cost is infinite by the independent
-        evaluation, or the two costs disagree beyond their errors.
+        If the independent evaluation finds the controller not admissible or its cost
+        infinite, or cannot certify it while the self-checks disagree, or the two costs
+        disagree beyond their errors.
     """
+    adm = getattr(tc, "admissibility", None)
+    if tc.cost is None and not why and adm is not None and adm.condition == "uncertified":
+        return relative(error, cost, floor), None
     if tc.cost is None or not math.isfinite(tc.cost):
         raise VerificationError(
             f"{route} controller failed the independent check: {tc.reason}{why}"

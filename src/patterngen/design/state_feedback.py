@@ -52,6 +52,7 @@ import dataclasses
 import numpy as np
 import scipy.linalg as sla
 
+from .._arrays import frozen
 from ..analysis.transient import transient_cost
 from ..errors import DetectabilityError
 from ..linalg.riccati import care
@@ -61,7 +62,7 @@ from ..problem.regulator import dual_regulator_residual
 from ..timebase import require_continuous
 from .accuracy import cost_floor, independent_check, warn_inaccurate
 from .common import check_types, named_controller, resolve_xu
-from .result import DesignResult, generator_fields, loop_fields
+from .result import DesignResult, generator_fields
 from .theorem2.accuracy import COVER, RiccatiEffect
 
 __all__ = [
@@ -91,8 +92,10 @@ def design_state_feedback(
 ) -> DesignResult:
     """Corollary 1: the optimal state feedback; see :func:`patterngen.design`.
 
-    The result is always verified by :func:`~patterngen.transient_cost` on
-    :func:`state_feedback_plant` (``verification == "full"``). Its controller is a
+    The result is always evaluated by :func:`~patterngen.transient_cost` on
+    :func:`state_feedback_plant` (``verification == "full"``; ``"structure"`` when that
+    evaluation could not certify the loop's stability on its own, see
+    :func:`~patterngen.design.accuracy.independent_check`). Its controller is a
     ``StateSpace`` from x (inputs ``x[i]``) to u with states ``eta[j]``. ``P``, ``K`` are
     𝒫, 𝒦 of (47); ``Q`` and ``F`` are None (there is no filter); ``Vtilde`` is zero (no
     output injection: the generator is driven by ``−V x + Y B2 u``); ``W = Y B1``.
@@ -145,8 +148,10 @@ def design_state_feedback(
         "riccati_P": lqr.residual,
         **reg,
         "dual_regulator": dual_regulator_residual(A, np.eye(plant.n), Lam, Y, V),
-        "cost_independent": gap,
     }
+    Lam_eigs = pattern.eigenvalues()
+    if gap is not None:  # None: the evaluation could not certify the loop (inconclusive)
+        residuals["cost_independent"] = gap
     return DesignResult(
         plant=plant,
         pattern=pattern,
@@ -157,7 +162,11 @@ def design_state_feedback(
         P=P,
         K=K,
         controller=controller,
-        **loop_fields(tc.admissibility),
+        verification="full" if gap is not None else "structure",
+        # ζ = Yx − η obeys ζ̇ = Λζ + Y B1 w, and ẋ = (A + B2𝒦)x + B2(U − 𝒦X)ζ: the
+        # spectrum is eig(Λ) ∪ eig(A + B2𝒦), and ρ = ζ = [Y, −I] col(x, η)
+        closed_loop_poles=frozen(np.concatenate([Lam_eigs, lqr.closed_loop_eigenvalues])),
+        Y_cl=frozen(np.hstack([Y, -np.eye(pattern.r)])),
         residuals=residuals,
         details={"cost_49": cost_49, "cost_reduction": cost_49 - cost},
         accuracy=accuracy,

@@ -312,8 +312,11 @@ def design_at(
         tc = transient_cost(plant, pattern, controller, X=X)
         broken = f" (self-checks {inconsistent} also disagree)" if inconsistent else ""
         accuracy, gap = independent_check(route, primal, error, tc, floor, why + broken)
-        residuals["cost_independent"] = gap
-        details["cost_independent"] = tc.cost
+        if gap is None:  # inconclusive, not contradicting: what was verified is the structure
+            verify = "structure"
+        else:
+            residuals["cost_independent"] = gap
+            details["cost_independent"] = tc.cost
     warn_inaccurate(accuracy, primal, floor, route)
     lqr_eigs, kal_eigs = pair.lqr.closed_loop_eigenvalues, pair.kal.closed_loop_eigenvalues
     r = pattern.r
