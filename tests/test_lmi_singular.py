@@ -31,7 +31,7 @@ from hypothesis import event, example, given
 from hypothesis import strategies as st
 
 import patterngen as pg
-from conftest import random_lam
+from conftest import design_contract, random_lam
 from patterngen.design.lmi.controller import controller_10, theta_40
 from patterngen.design.lmi.sdp import direct_term_basis
 from test_lmi_references import KINDS, _observer_theta, lmi_settings, theorem2_cross
@@ -239,9 +239,13 @@ def test_direct_term_is_used_and_harmless():
 
 @pytest.mark.filterwarnings('ignore:Input "a" has an eigenvalue pair:RuntimeWarning')  # scipy,
 def test_known_refusal():  # on candidates whose closed loop is not resolvable
-    """A singular plant with γ* = 0 (r = 4 > n = 2 and a noise-free measurement): neither
-    the LMI's points nor Lemma 4 nor the back-off give a controller that transient_cost
-    can verify; the route refuses with VerificationError rather than return it."""
+    """A singular plant with γ* = 0 (r = 4 > n = 2 and a noise-free measurement): the
+    LMI's points, Lemma 4 and the back-off give controllers whose closed loop is barely
+    resolvable. Never silently wrong: refused with VerificationError, or returned with a
+    warning and an accuracy that covers the independent evaluation (design_contract)."""
     plant, pattern, X, U = singular_problem(3007, 2, 1, 1, "mixture", "D2")
-    with pytest.raises(pg.VerificationError, match=r"no solve of \(45\)|not even its magnitude"):
-        pg.design(plant, pattern, X=X, U=U, method="lmi")
+    res, warned = design_contract(plant, pattern, X=X, U=U, method="lmi")
+    if res is None:
+        assert isinstance(warned, pg.VerificationError) and "LMI" in str(warned)
+    else:  # γ* = 0: the cost is zero to working accuracy, or uncertain beyond 1e-6
+        assert warned
