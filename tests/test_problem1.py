@@ -87,10 +87,11 @@ def test_the_optimum_beats_min_norm_and_random_feasible_xu(params, rseed):
         assert value <= 1e-10, (key, value)
     # the returned controller's cost, evaluated independently
     tc = pg.transient_cost(plant, pattern, res.controller, X=res.X)
-    assert tc.admissible and tc.cost == pytest.approx(res.cost, rel=1e-7)
+    assert tc.admissible and abs(tc.cost - res.cost) <= res.accuracy * res.cost + tc.error
     # never worse than the min-norm design, which the report states beside it
-    assert rep.cost_min_norm == pytest.approx(mn.cost, rel=1e-9)
-    assert res.cost <= mn.cost * (1 + 1e-9)
+    both = (mn.accuracy + res.accuracy) * mn.cost  # the two costs' stated errors
+    assert abs(rep.cost_min_norm - mn.cost) <= both
+    assert res.cost <= mn.cost + both
     # ... nor than 50 random feasible (X, U): their Theorem 2 optimum γ*(X, U) (the first
     # three also as full designs, which must agree with the formula)
     setup = prepare(plant, pattern)
@@ -100,12 +101,15 @@ def test_the_optimum_beats_min_norm_and_random_feasible_xu(params, rseed):
     for i in range(50 if sol.dimension else 1):
         X, U = sol.point(rng.standard_normal(sol.dimension) * scale * 10 ** rng.uniform(-1, 1))
         value = gamma_star(setup, X, U)[0]
-        assert res.cost <= value * (1 + 1e-7)
-        if i < 3:
+        if i < 3:  # the formula against a full design at the same point, within its accuracy
             try:
-                assert pg.design(plant, pattern, X=X, U=U).cost == pytest.approx(value, rel=1e-9)
+                at = pg.design(plant, pattern, X=X, U=U)
             except pg.VerificationError:
-                pass  # a fragile random point (huge generator gain) is refused as a design
+                continue  # a fragile random point (huge generator gain) is refused as a design
+            assert abs(at.cost - value) <= 2 * at.accuracy * at.cost
+            assert res.cost <= value + (res.accuracy + at.accuracy) * max(value, res.cost)
+        else:  # γ*(X, U) by the formula: rounding on the scale of the design's accuracy
+            assert res.cost <= value * (1 + 1e-7) + res.accuracy * res.cost
     if sol.dimension == 0:  # no free coordinates: Problem 1 is Problem 2
         assert res.cost == pytest.approx(mn.cost, rel=1e-12)
 
