@@ -49,10 +49,11 @@ class AdmissibilityReport(OneLine):
     admissible : bool
     condition : str
         ``""`` when admissible, else the failing condition: ``"spectrum"`` (a transient
-        mode is not in C₋), ``"uncertified"`` (every computed transient mode is stable,
-        but one is closer to the boundary than its computed value is accurate and no
-        Lyapunov certificate covers the rounding: *not proven* unstable, not proven
-        stable either), ``"pattern modes"`` (the r slowest modes are not eig(Λ)),
+        mode is not in C₋), ``"uncertified"`` (no verdict in floating point: every computed
+        transient mode is stable, but one is closer to the boundary than its computed value
+        is accurate and no Lyapunov certificate covers the rounding, or the ordered Schur
+        form cannot separate the r pattern modes from the rest), ``"pattern modes"`` (the
+        r slowest modes are not eig(Λ)),
         ``"eigenstructure"`` (no X_cl with A_cl X_cl = X_cl Λ of full rank),
         ``"pattern output"`` (Π ≠ H X_cl) or ``"state pattern"`` (x-part of X_cl ≠ X).
     reason : str
@@ -158,9 +159,9 @@ def analyze(plant, pattern, cl: ClosedLoop, X):
         T, Q, sdim = sla.schur(A, output="real", sort=split.selector(cut))
     except np.linalg.LinAlgError:  # reordering changed the eigenvalues across the cut
         sdim = -1
-    if sdim != r:
+    if sdim != r:  # no verdict: the blocks cannot be separated in floating point
         return _fail(
-            "spectrum",
+            "uncertified",
             f"could not separate {r} pattern modes from the rest "
             f"(ordered Schur form selected {sdim})",
             pat,

@@ -64,6 +64,7 @@ from .accuracy import cost_floor, independent_check, warn_inaccurate
 from .common import check_types, named_controller, resolve_xu
 from .result import DesignResult, generator_fields
 from .theorem2.accuracy import COVER, RiccatiEffect
+from .theorem2.riccati import RESIDUAL_ACCEPT
 
 __all__ = [
     "controller_49",
@@ -124,7 +125,8 @@ def design_state_feedback(
             check.raise_if_failed()
     A, B1, B2, C1, D1, Lam = plant.A, plant.B1, plant.B2, sf.C1, sf.D1, pattern.Lam
     R, S = (None, None) if report.holds("3(iii)") else (D1.T @ D1, C1.T @ D1)
-    lqr = care(A, B2, C1.T @ C1, R, S, backend=riccati_backend, name="Riccati equation (47) for 𝒫")
+    name = "Riccati equation (47) for 𝒫"  # its residual enters the error model below
+    lqr = care(A, B2, C1.T @ C1, R, S, backend=riccati_backend, rtol=RESIDUAL_ACCEPT, name=name)
     P, K = lqr.P, lqr.K  # 𝒦 = −R_u⁻¹(B2ᵀ𝒫 + D1ᵀC1), = −B2ᵀ𝒫 under Assumption 3(iii)
     Y, Px = optimal_Y(P, X)
     V = Lam @ Y - Y @ A  # Corollary 1: V := ΛY − YA, i.e. (25) with C2 = I

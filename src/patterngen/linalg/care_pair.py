@@ -75,11 +75,14 @@ class RiccatiProblem:
     S: np.ndarray | None = None
     name: str = "CARE"
     discrete: bool = False
+    rtol: float = 1e-9
 
     def solve(self, backend: str = "auto") -> RiccatiSolution:
-        """Solve and verify this equation with :func:`care` or :func:`dare`."""
+        """Solve and verify this equation with :func:`care` or :func:`dare` (``rtol``)."""
         solver = dare if self.discrete else care
-        return solver(self.A, self.B, self.Q, self.R, self.S, backend=backend, name=self.name)
+        return solver(
+            self.A, self.B, self.Q, self.R, self.S, backend=backend, rtol=self.rtol, name=self.name
+        )
 
 
 #: The 0.1 name.

@@ -122,6 +122,14 @@ def riccati_pair(
     return riccati_pair_then(plant, (None, None), backend=backend, form=form)[0]
 
 
+#: The largest relative residual of (47) a design accepts. A residual above the linalg
+#: default (1e-9) is no failure: the computed 𝒫 (𝒬) is the exact solution of an equation
+#: that close (a backward error), as large non-normal or badly scaled plants give in double
+#: precision; its effect on the cost enters the first-order error model (``accuracy``,
+#: warned above 1e-6). Beyond this the first-order model would not describe the error.
+RESIDUAL_ACCEPT = 1e-6
+
+
 def riccati_pair_then(
     plant: GeneralizedPlant,
     then: tuple,
@@ -137,8 +145,12 @@ def riccati_pair_then(
     S_c, S_f = form.cross_terms  # C1ᵀD1', B1D2'ᵀ (None under Assumption 3)
     kind = "DARE" if discrete else "Riccati equation (47)"
     lqr, kal, after_lqr, after_kal = care_pair(
-        RiccatiProblem(p.A, p.B2, p.C1.T @ p.C1, None, S_c, f"{kind} for 𝒫", discrete),
-        RiccatiProblem(p.A.T, p.C2.T, p.B1 @ p.B1.T, None, S_f, f"{kind} for 𝒬", discrete),
+        RiccatiProblem(
+            p.A, p.B2, p.C1.T @ p.C1, None, S_c, f"{kind} for 𝒫", discrete, RESIDUAL_ACCEPT
+        ),
+        RiccatiProblem(
+            p.A.T, p.C2.T, p.B1 @ p.B1.T, None, S_f, f"{kind} for 𝒬", discrete, RESIDUAL_ACCEPT
+        ),
         backend=backend,
         then=then,
     )
