@@ -21,6 +21,8 @@ The cases of the reliability issues, rebuilt from their descriptions:
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -36,6 +38,7 @@ from conftest import (
     random_plant,
     random_regular_plant,
 )
+from scale_plants import draw
 
 needs_precision = pytest.mark.skipif(
     not precise.AVAILABLE, reason="this platform's longdouble is no more precise than double"
@@ -159,6 +162,23 @@ def test_correct_designs_of_user_plants_are_not_warned_about(n):
             assert res.accuracy <= 1e4 * err  # within a few decades, not 1e3–1e8 above
 
 
+@needs_precision
+@pytest.mark.parametrize("seed", [0, 2])
+def test_badly_scaled_control_weights_do_not_inflate_the_accuracy(seed):
+    """cond(D1ᵀD1) ≈ 1e9 (input weights from 1 to 3e-5): solving with R is backward stable,
+    so its rounding is a perturbation of R weighed by the exact derivative, not the forward
+    bound eps·cond(R)·|R⁻¹b| — which stated 1e-5 against true errors of 5e-9."""
+    plant, pattern, X, U = user_plant(seed, 20)
+    m = plant.B2.shape[1]
+    plant = dataclasses.replace(plant, D1=plant.D1 @ np.diag(np.logspace(0, -4.5, m)))
+    assert np.linalg.cond(plant.D1.T @ plant.D1) > 1e8
+    res, warned = design_contract(plant, pattern, X=X, U=U, refusals=())
+    err = true_error(res)
+    assert err <= res.accuracy <= 100 * max(err, 1e-13)
+    if err < 1e-7:
+        assert not warned
+
+
 @pytest.mark.parametrize("route", ["state-feedback", "regulator", "separation", "lmi"])
 def test_every_route_states_its_accuracy(double_integrator, route):
     plant, pattern, X, U = double_integrator
@@ -202,6 +222,23 @@ def test_an_evaluation_that_cannot_certify_the_loop_is_no_evidence():
         condition="spectrum"))  # fmt: skip
     with pytest.raises(pg.VerificationError):
         independent_check("Theorem 2", 10.0, 1e-9, proven, 0.0)
+
+
+@needs_precision
+@pytest.mark.parametrize("seed", [846447763])  # n = 120, a ramp; cost 6.5e20
+def test_a_loop_floating_point_cannot_place_is_returned_within_its_accuracy(seed):
+    """A soak-at-scale draw (tests/scale_plants.py) once refused as "not admissible": the
+    242-state loop is so non-normal that its slowest transient mode is
+    known to ±13 (eps·‖A_cl‖·κ) and was computed at Re λ = +7.5e-4. A mode unstable by less
+    than the accuracy of its computed value is not proven unstable: no evidence, so the
+    design is returned (and its stated accuracy covers the error against γ*); a mode
+    unstable beyond it is still a refusal (test_analysis)."""
+    plant, pattern, X, U, _ = draw(seed)
+    res, _ = design_contract(plant, pattern, X=X, U=U, refusals=(), reference=False)
+    g, _ = precise.gamma_star(plant, pattern, X, U)
+    assert abs(res.cost - g) <= res.accuracy * abs(res.cost)
+    tc = pg.transient_cost(plant, pattern, res.controller, X=X)
+    assert tc.cost is not None or tc.admissibility.condition == "uncertified", tc.reason
 
 
 @pytest.mark.slow

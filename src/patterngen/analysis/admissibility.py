@@ -140,7 +140,7 @@ def analyze(plant, pattern, cl: ClosedLoop, X):
         k = order[r]  # the slowest transient mode and the accuracy of its computed value
         stab_tol = _eigenvalue_error(A_bal, vl[:, k], vr[:, k])
         slowest = split.slowness(tra[:1])[0]
-        if split.unstable(slowest, 0.0):
+        if split.unstable(slowest, -stab_tol):  # unstable by more than its accuracy
             return _fail(
                 "spectrum",
                 f"besides the r = {r} pattern modes the closed loop has the mode "

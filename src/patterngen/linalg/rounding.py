@@ -20,8 +20,9 @@ dimension.
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
 
-__all__ = ["EPS", "rss", "sum_noise"]
+__all__ = ["EPS", "rss", "solve_noise", "sum_noise"]
 
 EPS = float(np.finfo(float).eps)
 
@@ -45,3 +46,22 @@ def sum_noise(*parts) -> np.ndarray:
     for p in parts:
         total = total + np.square(p)
     return EPS * np.sqrt(total)
+
+
+def solve_noise(M) -> np.ndarray:
+    """The rounding noise of solving with ``M`` as a perturbation of ``M`` itself.
+
+    LU with partial pivoting is backward stable: the computed solution of ``M t = b`` solves
+    ``(M + ΔM) t = b`` exactly with ``|ΔM| ≲ eps·|L||U|`` (Higham, Thm. 9.4); in the
+    statistical model each entry of ΔM has standard deviation ``eps·rss(L, U)``. Its effect
+    on a quantity that depends on ``M⁻¹`` is then the exact derivative with respect to M
+    times this noise — which follows the true error, where the forward bound
+    ``eps·cond(M)·|M⁻¹b|`` exceeds it by cond(M) (10⁹ on a badly scaled D1ᵀD1).
+
+    Examples
+    --------
+    >>> solve_noise(np.diag([1.0, 4.0])).tolist() == (EPS * np.diag([1.0, 4.0])).tolist()
+    True
+    """
+    p, lo, up = sla.lu(np.asarray(M, dtype=float))
+    return EPS * (p @ rss(lo, up))

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...linalg.lyapunov import Lyapunov
-from ...linalg.rounding import EPS, rss, sum_noise
+from ...linalg.rounding import EPS, rss, solve_noise, sum_noise
 
 __all__ = ["COVER", "CostError", "RiccatiEffect", "theorem2_errors"]
 
@@ -103,12 +103,12 @@ def _residual_care(A, B, Q, R, S, P):
     term = PBS @ T
     res = AtP + AtP.T - term + Q
     s_AtP, s_PBS, s_term = EPS * rss(A.T, P), sum_noise(rss(P, B), S), EPS * rss(PBS, T)
-    s_T = EPS * np.linalg.cond(R) * np.abs(T)
+    s_R = solve_noise(R)  # T = R⁻¹(·) solved backward stably: a perturbation of R
     s_add = sum_noise(AtP, AtP.T, term, Q)
 
-    def noise(Z):
+    def noise(Z):  # ∂⟨Z, PBS R⁻¹ PBSᵀ⟩/∂R = −T Z Tᵀ
         return _noise(
-            (2 * Z, s_AtP), (Z, s_term), (PBS.T @ Z, s_T), (2 * Z @ T.T, s_PBS), (Z, s_add)
+            (2 * Z, s_AtP), (Z, s_term), (T @ Z @ T.T, s_R), (2 * Z @ T.T, s_PBS), (Z, s_add)
         )
 
     return res, noise
@@ -125,14 +125,15 @@ def _residual_dare(A, B, Q, R, S, P):
     res = AtPA - P - term + Q
     s_AtPA, s_PA = EPS * rss(A.T, PA), EPS * rss(P, A)
     s_PB, s_G = EPS * rss(P, B), sum_noise(rss(A.T, PB), S)
-    s_Rt, s_term = sum_noise(rss(B.T, PB), R), EPS * rss(G, K)
-    s_K = EPS * np.linalg.cond(Rt) * np.abs(K)
+    s_term = EPS * rss(G, K)
+    # R̃ = R + BᵀPB formed, then solved with backward stably: both perturb R̃
+    s_Rt = np.hypot(sum_noise(rss(B.T, PB), R), solve_noise(Rt))
     s_add = sum_noise(AtPA, P, term, Q)
 
     def noise(Z):
         ZKt = Z @ K.T
         return _noise(
-            (Z, s_AtPA), (A @ Z, s_PA), (Z, s_term), (G.T @ Z, s_K), (2 * ZKt, s_G),
+            (Z, s_AtPA), (A @ Z, s_PA), (Z, s_term), (2 * ZKt, s_G),
             (2 * A @ ZKt - B @ K @ ZKt, s_PB), (K @ ZKt, s_Rt), (Z, s_add),
         )  # fmt: skip
 
