@@ -15,7 +15,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
 import patterngen as pg
-from circulant_problems import random_ring, ring_problem, rings
+from circulant_problems import random_ring, ring_contract, ring_problem, rings
+from conftest import design_contract
 from patterngen.circulant import NotCirculantError, dft, mass_spring_ring
 from patterngen.circulant.result import CONTROLLER_MAX_N
 
@@ -220,22 +221,6 @@ def test_the_ring_equals_the_dense_route(draw):
     assert abs(tc.cost - res.cost) <= max(bound, MATCH) * res.cost
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(rings)
-def test_accuracy_covers_the_error_and_is_not_loose(draw):
-    """The stated accuracy covers the disagreement with the independent dense evaluation
-    (within its own bound) and is not above the dense route's own statement (10×)."""
-    ring, wave = ring_problem(draw)
-    dense = _dense_or_skip(ring, wave)
-    res = pg.design(ring, wave, verify="full")
-    tc = pg.transient_cost(ring.dense(), wave, res.controller, X=res.X)
-    assert abs(tc.cost - res.cost) <= (res.accuracy + tc.admissibility.rounding_bound) * res.cost
-    assert res.accuracy <= 10 * max(dense.accuracy, tc.admissibility.rounding_bound) + 1e-13
-    assert {"cost_independent", "cost_dense"} <= set(res.residuals)
-    parts = ("accuracy_riccati", "accuracy_pattern", "accuracy_realization")
-    assert res.accuracy <= sum(res.details[p] for p in parts) * (1 + 1e-12)
-
-
 @pytest.mark.parametrize(("N", "k"), [(6, 0), (6, 3), (2, 1), (1, 0), (7, 5), (9, -2)])
 def test_synchronous_alternating_and_tiny_rings(N, k):
     """Wave number 0 (frequency 0), N/2 (self-conjugate), N = 1, 2, k > N/2 and k < 0."""
@@ -330,12 +315,15 @@ def test_mismatched_pattern_is_refused_before_any_work():
         pg.design(ring, pg.TargetPattern([[0.0]]))
 
 
+@pytest.mark.filterwarnings("ignore:transient_cost:patterngen.errors.ConditioningWarning")
 def test_an_ill_posed_pattern_is_never_silently_wrong():
     """Every agent has an undamped mode at ±jω (= eig Λ) outside the pattern output: (9)
-    has solutions of minimum ‖U‖ ≈ 0 with ‖X‖ ~ 1e16. The dense route's first-order error
-    model knows γ* for this (X, U) to 1e-15 (extended precision agrees); the ring's
-    block-wise bound refuses it. Either is honest: refused, or returned with a cost that
-    the other route confirms within the stated accuracy."""
+    has solutions of minimum ‖U‖ ≈ 0 with ‖X‖ ~ 1e16, and the two routes pick different
+    ones (their costs differ by 2 %: γ* depends on (X, U)). Each is refused with evidence
+    or returned with a cost that extended precision confirms for its own (X, U) within its
+    stated accuracy; the ring's also against the dense route at the ring's (X, U)
+    (circulant_problems.ring_contract). The former block-wise bound of the ring, with
+    ‖X‖ in it, refused this design for want of a bound below 1."""
     w, N = 1.3, 6
     A0 = np.array([[0, w, 0], [-w, 0, 0], [0, 0, -1.0]])
     A1 = np.zeros((3, 3))
@@ -349,18 +337,10 @@ def test_an_ill_posed_pattern_is_never_silently_wrong():
         D2={0: [[0.0, 0.0, 0.0, 0.3]]}, Cp={0: [[0.0, 0.0, 1.0]]},
     )  # fmt: skip
     wave = pg.travelling_wave(N, w)
-    results = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", pg.errors.ConditioningWarning)
-        for plant in (ring, ring.dense()):
-            try:
-                results.append(pg.design(plant, wave))
-            except pg.VerificationError:
-                continue
-    if len(results) == 2:
-        ring_res, dense_res = results
-        tol = ring_res.accuracy + dense_res.accuracy
-        assert abs(ring_res.cost - dense_res.cost) <= tol * dense_res.cost
+    res, outcome = ring_contract(ring, wave)
+    if res is None:  # evidence only: a self-check or two evaluations that disagree
+        assert "self-check" in str(outcome) or "disagrees" in str(outcome), outcome
+    design_contract(ring.dense(), wave)
 
 
 # -- scale ------------------------------------------------------------------------------

@@ -51,9 +51,10 @@ from ..errors import (
 )
 from ..problem.pattern import TargetPattern
 from . import dft
-from .accuracy import accuracy_bound
+from .accuracy import ring_errors
 from .assumptions import ring_assumptions
 from .evaluate import ring_cost
+from .extended import COVER, EPS
 from .plant import CirculantPlant
 from .regulator import check_inputs, columns_on, dual_residual, pi_hat, resolve_xu
 from .result import CirculantDesignResult, ControllerSymbols
@@ -61,14 +62,15 @@ from .riccati import care_batch
 from .symbols import ring_symbols
 from .vtilde import solve_vtilde
 
-__all__ = ["COST_RTOL", "FULL_DENSE_MAX_N", "LOOSE", "WARN_ABOVE", "design_circulant"]
+__all__ = ["FULL_DENSE_MAX_N", "WARN_ABOVE", "ZERO_RTOL", "design_circulant"]
 
-#: Relative agreement required between the primal and dual ϱ (and with an evaluation).
-COST_RTOL = 1e-7
 #: Largest relative residual of (25) accepted; stationarity of Ṽ.
 DUAL_RTOL, OPTIMALITY_RTOL = 1e-9, 1e-8
-#: Above this accuracy the independent evaluation is run to tighten it; warn above it.
-LOOSE = WARN_ABOVE = 1e-6
+#: Above this accuracy the independent evaluation is run and a ConditioningWarning issued
+#: (:mod:`patterngen.design.accuracy`'s WARN_ABOVE).
+WARN_ABOVE = 1e-6
+#: Costs below ZERO_RTOL · ϱ(0, 0) are zero to working accuracy (the dense route's floor).
+ZERO_RTOL = 1e-12
 #: Largest n for which ``verify="full"`` also runs the dense transient_cost.
 FULL_DENSE_MAX_N = 200
 #: ‖Ṽ‖ / max(1, ‖𝓕‖) above which the design is checked independently and warned about.
@@ -240,52 +242,58 @@ def design_circulant(
         "dual_regulator": dual_residual(plant, Lam, dense["Yb"], dense["Vb"]),
         "optimality": corr.stationarity,
     }
-    scale = max(abs(primal), 1e-12 * h2, np.finfo(float).tiny)  # relative to γ (floor)
-    ref = max(abs(primal), abs(dual), h2, np.finfo(float).tiny)  # refusals: the LQG scale
-    residuals["cost_primal_dual"] = abs(primal - dual) / scale
-    residuals["cost_least_squares"] = abs(objective - primal) / scale
+    floor = ZERO_RTOL * h2  # matters only where γ* = 0 is possible
     for key, limit in (("dual_regulator", DUAL_RTOL), ("optimality", OPTIMALITY_RTOL)):
         if not residuals[key] <= limit:
             raise VerificationError(
                 f"circulant Theorem 2 self-check '{key}' failed: {residuals[key]:.2e} > "
                 f"{limit:.0e}; the design was not returned"
             )
-    inconsistent = any(
-        not residuals[k] * scale / ref <= COST_RTOL
-        for k in ("cost_primal_dual", "cost_least_squares")
-    )
+    (e_primal, e_dual), size = ring_errors(sym, lqr, kal, S, Xh, Uh, Un, corr, Lam, (primal, dual))
+    # the two forms, corrected by their computed first-order errors, and the least-squares
+    # value against each other within their bounds (accuracy.py): a disagreement is
+    # evidence of broken algebra or of rounding beyond the model, and calls the
+    # independent evaluation
+    sums = sum(abs(f) for f, _ in (*e_primal.parts.values(), *e_dual.parts.values()))
+    gaps = {
+        "cost_primal_dual": (
+            (primal - e_primal.first_order) - (dual - e_dual.first_order),
+            COVER * (e_primal.bound + e_dual.bound) + 2 * e_primal.second_order
+            + 4 * EPS * sums,
+        ),
+        "cost_least_squares": (objective - primal, COVER * EPS * (corr.objective_scale + size)),
+    }  # fmt: skip
+    inconsistent = [k for k, (g, tol) in gaps.items() if not abs(g) <= tol + EPS * abs(primal)]
+    for k, (g, _) in gaps.items():
+        residuals[k] = _relative(g, primal, floor)
+    error = e_primal.size
+    accuracy = _relative(error, primal, floor) + 2 * EPS
     lqr_eigs, kal_eigs = dft.expand(lqr.eigenvalues, N), dft.expand(kal.eigenvalues, N)
-    transient = np.concatenate([lqr_eigs.ravel(), kal_eigs.ravel()])
-    parts = accuracy_bound(sym, lqr, kal, h2p, h2d, corr, primal, objective, scale, gains,
-                           Lam, dense["X"], dense["Y"], transient)  # fmt: skip
-    accuracy = parts["total"]
     F_norm = math.sqrt(float(np.sum(w * np.sum(np.abs(F_user) ** 2, axis=(1, 2)))))
     gain = float(np.linalg.norm(dense["Vtilde"])) / max(1.0, F_norm)
+    why = (
+        f"; the optimum needs a generator gain ‖Ṽ‖ = {gain:.1e} ‖𝓕‖, which floating point "
+        "cannot realize"
+        if gain > FRAGILE_GAIN
+        else ""
+    )
     details = {
         "cost_dual": dual,
         "cost_h2": h2,
         "generator_gain_ratio": gain,
-        "accuracy_riccati": parts["riccati"],
-        "accuracy_pattern": parts["pattern"],
-        "accuracy_realization": parts["realization"],
+        "cost_first_order_error": e_primal.first_order,
+        **{f"error_{k}": float(f) for k, (f, _) in e_primal.parts.items()},
+        "error_bound": e_primal.bound,
+        "error_second_order": e_primal.second_order,
         "riccati_fallbacks": float(lqr.fallbacks + kal.fallbacks),
     }
-    if verify == "full" or inconsistent or gain > FRAGILE_GAIN or accuracy > LOOSE:
+    if verify == "full" or why or inconsistent or accuracy > WARN_ABOVE:
         Pi_S = None if pattern.Pi is None else pi_hat(plant, pattern)[S]
         ev = ring_cost(sym, S, K_user, F_user, Vt_hat, Xh, Uh, Lam, Pi_S)
-        accuracy = _independent(ev, primal, scale, ref, accuracy, residuals, details, "ring")
-    if not accuracy < 1.0:
-        raise VerificationError(
-            f"circulant Theorem 2: the cost {primal:.6g} is known only to a relative accuracy "
-            f"of {accuracy:.1e}; the design was not returned"
-        )
-    if accuracy > WARN_ABOVE or gain > FRAGILE_GAIN:
-        warnings.warn(
-            f"circulant Theorem 2: the cost {primal:.10g} is known only to a relative "
-            f"accuracy of {accuracy:.1e} (generator gain ratio ‖Ṽ‖/‖𝓕‖ = {gain:.1e})",
-            ConditioningWarning,
-            stacklevel=3,
-        )
+        broken = f" (self-checks {inconsistent} also disagree)" if inconsistent else ""
+        accuracy, gap = _independent(ev, primal, error, floor, "ring", why + broken)
+        residuals["cost_independent"] = gap
+        details["cost_independent"] = float(ev.cost)
     res = CirculantDesignResult(
         plant=plant, pattern=pattern, method="circulant", cost=float(primal),
         accuracy=float(accuracy), X=dense["X"], U=dense["U"], Y=dense["Y"], V=dense["V"],
@@ -301,8 +309,11 @@ def design_circulant(
         from ..analysis import transient_cost
 
         tc = transient_cost(plant.dense(), pattern, res.controller, X=res.X)
-        acc = _independent(tc, primal, scale, ref, accuracy, residuals, details, "dense")
-        object.__setattr__(res, "accuracy", float(acc))
+        acc, gap = _independent(tc, primal, error, floor, "dense", why)
+        residuals["cost_dense"] = gap
+        details["cost_dense"] = float(tc.cost)
+        object.__setattr__(res, "accuracy", float(max(accuracy, acc)))
+    _warn(res.accuracy, primal, floor)
     return res
 
 
@@ -322,21 +333,54 @@ def _dense_patterns(plant, r, S, K_, Xh, Uh, Y_hat, V_hat, Vt_hat) -> dict[str, 
     return out
 
 
-def _independent(ev, primal, scale, ref, accuracy, residuals, details, which: str) -> float:
-    """Compare with an independent evaluation (``ring_cost`` or ``transient_cost``): refuse
-    a disagreement beyond both error bounds, else return the tightened accuracy."""
+def _relative(error: float, cost: float, floor: float) -> float:
+    """``|error| / max(|cost|, floor)`` (that of :mod:`patterngen.design.accuracy`)."""
+    scale = max(abs(cost), floor)
+    if scale > 0:
+        return abs(error) / scale
+    return 0.0 if error == 0 else math.inf
+
+
+def _independent(ev, cost, error, floor, which: str, why: str = ""):
+    """Compare with an independent evaluation (``ring_cost`` or ``transient_cost``), as
+    :func:`patterngen.design.accuracy.independent_check` does: refuse a disagreement
+    beyond both estimated errors (the route's ``error`` and the returned controller's
+    ``realization``; the evaluation's ``error``), else return ``(accuracy, gap)``, the
+    route's estimate with the realization, relative."""
     what = "its evaluation through the transform" if which == "ring" else "the dense transient_cost"
     if ev.cost is None or not np.isfinite(ev.cost):
         raise VerificationError(
-            f"circulant Theorem 2 controller failed the independent check by {what}: {ev.reason}"
+            f"circulant Theorem 2 controller failed the independent check by {what}: "
+            f"{ev.reason}{why}"
         )
-    rb = float(ev.rounding_bound if which == "ring" else ev.admissibility.rounding_bound)
-    gap = abs(ev.cost - primal) / scale
-    residuals[f"cost_{'independent' if which == 'ring' else 'dense'}"] = gap
-    details[f"cost_{'independent' if which == 'ring' else 'dense'}"] = float(ev.cost)
-    if gap > max(COST_RTOL, accuracy + rb) and abs(ev.cost - primal) / ref > COST_RTOL:
+    diff = abs(ev.cost - cost)
+    gap = _relative(diff, cost, floor)
+    error = error + float(ev.realization)
+    rounding = 4 * EPS * max(abs(cost), floor / ZERO_RTOL)  # the LQG scale, as the dense
+    if not diff <= error + float(ev.error) + rounding:
         raise VerificationError(
-            f"circulant Theorem 2 cost {primal:.10g} disagrees with {what} {ev.cost:.10g} "
-            f"(relative {gap:.1e}, beyond the error bounds {accuracy:.1e} and {rb:.1e})"
+            f"circulant Theorem 2 cost {cost:.10g} disagrees with {what} {ev.cost:.10g} "
+            f"(relative {gap:.1e}, beyond both error estimates "
+            f"{_relative(error, cost, floor):.1e} and {_relative(ev.error, cost, floor):.1e})"
+            f"{why}"
         )
-    return min(accuracy, gap + rb)
+    return _relative(error, cost, floor), gap
+
+
+def _warn(accuracy: float, cost: float, floor: float) -> None:
+    """The ConditioningWarning of :func:`patterngen.design.accuracy.warn_inaccurate`."""
+    if floor > 0 and abs(cost) <= floor:
+        warnings.warn(
+            f"circulant Theorem 2: γ* = {cost:.3g} is zero to working accuracy (|error| ≤ "
+            f"{accuracy * floor:.2g} = {ZERO_RTOL:.0e}·ϱ(0, 0)): Λ absorbs the plant, and a "
+            "relative accuracy of the cost is meaningless",
+            ConditioningWarning,
+            stacklevel=4,
+        )
+    elif not accuracy <= WARN_ABOVE:
+        warnings.warn(
+            f"circulant Theorem 2: the cost {cost:.10g} is known only to a relative accuracy "
+            f"of {accuracy:.1e} (> {WARN_ABOVE:.0e}); see CirculantDesignResult.accuracy",
+            ConditioningWarning,
+            stacklevel=4,
+        )

@@ -68,14 +68,19 @@ def conjugate_weights(N: int, k=None) -> np.ndarray:
     return np.where((2 * k) % N == 0, 1.0, 2.0)
 
 
-def _phases(N: int, k: np.ndarray, offsets: np.ndarray, sign: int) -> np.ndarray:
-    """``ω^{sign·k·o}`` (K, n_off), with k·o reduced mod N first (exact angles)."""
-    prod = np.mod(np.outer(k, offsets), N).astype(float)
-    return np.exp(sign * 2j * np.pi * prod / N)
+def _phases(N: int, k: np.ndarray, offsets: np.ndarray, sign: int, extended=False) -> np.ndarray:
+    """``ω^{sign·k·o}`` (K, n_off), with k·o reduced mod N first (exact angles); in
+    ``numpy.clongdouble`` with ``extended``."""
+    prod = np.mod(np.outer(k, offsets), N)
+    if extended:
+        pi = 4 * np.arctan(np.longdouble(1))
+        return np.exp(sign * 2j * pi * prod.astype(np.longdouble) / N)
+    return np.exp(sign * 2j * np.pi * prod.astype(float) / N)
 
 
-def symbol(blocks: Mapping[int, np.ndarray], N: int, k=None) -> np.ndarray:
-    """``M̂(k) = Σ_o M_o ω^{k o}`` at the frequencies ``k`` (default: the representatives).
+def symbol(blocks: Mapping[int, np.ndarray], N: int, k=None, *, extended=False) -> np.ndarray:
+    """``M̂(k) = Σ_o M_o ω^{k o}`` at the frequencies ``k`` (default: the representatives);
+    with ``extended`` in ``numpy.clongdouble`` (the error models' reference symbols).
 
     Parameters
     ----------
@@ -98,7 +103,9 @@ def symbol(blocks: Mapping[int, np.ndarray], N: int, k=None) -> np.ndarray:
     k = representatives(N) if k is None else np.atleast_1d(np.asarray(k, dtype=np.int64))
     offs = np.array(sorted(blocks), dtype=np.int64)
     M = np.stack([np.asarray(blocks[o], dtype=float) for o in offs])  # (n_off, a, b)
-    return np.einsum("ko,oab->kab", _phases(N, k, offs, +1), M)
+    if extended:
+        M = M.astype(np.longdouble)
+    return np.einsum("ko,oab->kab", _phases(N, k, offs, +1, extended), M)
 
 
 def expand(hat: np.ndarray, N: int) -> np.ndarray:

@@ -16,7 +16,7 @@ the singular values of the dense D1 are those of all its symbols, and one below
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -49,6 +49,8 @@ class RingSymbols:
         The normalized ones (module docstring).
     S_u, S_u_inv, S_y, S_y_inv : (K, ·, ·) complex ndarray
         ``Ŝ_u = R̂_u^{-1/2}``, its inverse, ``Ŝ_y = R̂_y^{-1/2}``, its inverse.
+    blocks : mapping str → mapping int → ndarray
+        The plant's blocks at their offsets (for :meth:`extended`).
     """
 
     N: int
@@ -72,6 +74,19 @@ class RingSymbols:
     S_u_inv: np.ndarray
     S_y: np.ndarray
     S_y_inv: np.ndarray
+    blocks: dict = field(default_factory=dict)
+    _extended: dict = field(default_factory=dict, repr=False)
+
+    def extended(self, name: str) -> np.ndarray:
+        """The user's symbol ``name`` at the representatives in ``numpy.clongdouble``
+        (computed once): the reference the error models measure residuals against. A
+        matrix with only an offset-0 block has the same symbol at every frequency: then a
+        batch of size 1."""
+        if name not in self._extended:
+            blocks = self.blocks[name]
+            k = self.k[:1] if set(blocks) == {0} else self.k
+            self._extended[name] = dft.symbol(blocks, self.N, k, extended=True)
+        return self._extended[name]
 
     @property
     def S_c(self) -> np.ndarray:
@@ -156,4 +171,5 @@ def ring_symbols(plant: CirculantPlant) -> RingSymbols:
         S_u_inv=S_u_inv,
         S_y=S_y,
         S_y_inv=S_y_inv,
+        blocks={name: dict(getattr(plant, name)) for name in sym if sym[name] is not None},
     )

@@ -76,6 +76,11 @@ class Correction:
         The pattern parts of the two forms of ϱ (module docstring).
     stationarity : float
         Worst ‖Jᴴ(Jṽ − b)‖ over its rounding scale.
+    lstsq : tuple of (ndarray, float, float)
+        Per frequency of the support: the singular values of J that the solve kept, ‖ṽ‖
+        and ‖Jṽ − b‖ (the least squares' perturbation theory, :mod:`.accuracy`).
+    objective_scale : float
+        Σ_l w_l ‖b_l‖²: the size of the terms that cancel in ``objective``.
     """
 
     Vtilde: np.ndarray
@@ -85,6 +90,8 @@ class Correction:
     primal: float
     dual: float
     stationarity: float
+    lstsq: tuple = ()
+    objective_scale: float = 0.0
 
 
 def _y_basis(A_F, C2, Lam):
@@ -117,8 +124,9 @@ def solve_vtilde(f: dict, X, Un, weight, Lam) -> Correction:
     Ln, Ln_pinv = psd_factor(Gn)
     Vt = np.zeros((L, r, ny), dtype=complex)
     Y = np.zeros((L, r, A.shape[1]), dtype=complex)
-    objective = primal = dual = 0.0
+    objective = primal = dual = scale_b = 0.0
     worst = 0.0
+    info = []
     for l in range(L):  # noqa: E741
         BF = B1[l] + F[l] @ D2[l]
         Yb = _y_basis(A[l] + F[l] @ C2[l], C2[l], Lam)  # (r·n_y, r, m)
@@ -134,16 +142,19 @@ def solve_vtilde(f: dict, X, Un, weight, Lam) -> Correction:
         J = np.hstack([J1, J2]).T
         b = np.concatenate([c.ravel(), -D.ravel()])
         if J.shape[0] == 0 or not np.any(J):
-            v = np.zeros(J.shape[1], dtype=complex)
+            v, kept = np.zeros(J.shape[1], dtype=complex), np.zeros(0)
         else:
-            v, *_ = sla.lstsq(J, b, lapack_driver="gelsd")
+            v, _, rank, sv = sla.lstsq(J, b, lapack_driver="gelsd")
+            kept = sv[:rank]
         res = J @ v - b
+        info.append((kept, float(np.linalg.norm(v)), float(np.linalg.norm(res))))
         nJ = np.linalg.norm(J)
         scale = nJ * (nJ * np.linalg.norm(v) + np.linalg.norm(b))
         if scale > 0:
             worst = max(worst, float(np.linalg.norm(_h(J) @ res) / scale))
         w = float(weight[l])
         objective += w * float(np.vdot(res, res).real - np.vdot(c, c).real - np.vdot(D, D).real)
+        scale_b += w * float(np.vdot(b, b).real)
         Vt[l] = v.reshape(r, ny)
         Y[l] = np.tensordot(v, Yb, 1)
         Dl = Y[l] @ BF - Vt[l] @ D2[l]  # Δ̂_l
@@ -160,7 +171,7 @@ def solve_vtilde(f: dict, X, Un, weight, Lam) -> Correction:
             + np.real(np.trace(_h(Vt[l]) @ Gx @ Vt[l]))
         )
     V = Y @ F - Vt  # V̂ = Ŷ F̂ − Ṽ̂
-    return Correction(Vt, Y, V, objective, primal, dual, worst)
+    return Correction(Vt, Y, V, objective, primal, dual, worst, tuple(info), scale_b)
 
 
 def _eye(M):
