@@ -43,6 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import precise
 from scale_plants import draw
 
+from .harness import machine
 from .soak import write
 
 HERE = Path(__file__).resolve().parent
@@ -119,6 +120,8 @@ def report(counts, examples, ratios, args, seconds) -> str:
         "",
         f"`python -m benchmarks.soak_scale --count {args.count} --seed {args.seed}` (part of "
         f"`make soak`), {seconds:.0f} s, one BLAS thread; see benchmarks/soak_scale.py.",
+        "",
+        f"Machine: {machine()}.",
         "",
         "| outcome | count | share |",
         "|---|---|---|",

@@ -74,6 +74,33 @@ if PERTURB:
 
     np.random.default_rng = _perturbed_default_rng
 
+
+def pytest_collection_modifyitems(config, items):
+    """In the perturbed run, skip the ``fixed_input`` tests: their inputs are fixed, so the
+    run would repeat the plain one bit for bit (the fixture below proves they draw nothing)."""
+    if not PERTURB:
+        return
+    fixed = [item for item in items if item.get_closest_marker("fixed_input")]
+    if fixed:
+        config.hook.pytest_deselected(items=fixed)
+        items[:] = [item for item in items if not item.get_closest_marker("fixed_input")]
+
+
+@pytest.fixture(autouse=True)
+def _fixed_input_draws_nothing(request, monkeypatch):
+    """A ``fixed_input`` test (or the library code it calls) that asks numpy for a random
+    generator fails, so the marker cannot hide a draw from the perturbed run."""
+    if request.node.get_closest_marker("fixed_input"):
+
+        def refuse(*args, **kwargs):
+            raise AssertionError(
+                f"{request.node.nodeid} is marked fixed_input but draws random numbers "
+                "(numpy.random.default_rng): remove the marker"
+            )
+
+        monkeypatch.setattr(np.random, "default_rng", refuse)
+
+
 PATTERN_KINDS = ("oscillation", "constant", "jordan", "mixture", "double-oscillation")
 
 

@@ -8,6 +8,8 @@ import pytest
 import patterngen as pg
 from patterngen.systems import cart_pendulum as cp
 
+pytestmark = pytest.mark.fixed_input  # draws nothing: make test-perturbed skips it
+
 
 @pytest.fixture(scope="module")
 def table_costs():

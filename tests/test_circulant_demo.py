@@ -9,6 +9,8 @@ import pytest
 from patterngen.cli import main
 from patterngen.cli.demo import RING_FILES
 
+pytestmark = pytest.mark.fixed_input  # draws nothing: make test-perturbed skips it
+
 
 def test_demo_ring_writes_its_files_and_only_those(tmp_path, capsys):
     (tmp_path / "keep.txt").write_text("untouched")

@@ -135,6 +135,7 @@ def test_usage_errors_give_one_line_and_exit_2(capsys, argv):
     assert code == 2 and err.count("\n") == 1 and err.startswith("error: ")
 
 
+@pytest.mark.fixed_input  # subprocesses: never perturbed
 def test_console_script_and_module_entry_points(tmp_path):
     spec = write(tmp_path, "spec.json", cart_spec())
     for cmd in (["patterngen"], [sys.executable, "-m", "patterngen"]):

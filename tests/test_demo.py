@@ -9,6 +9,8 @@ import pytest
 
 from patterngen.cli import build_parser, main
 
+pytestmark = pytest.mark.fixed_input  # draws nothing: make test-perturbed skips it
+
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

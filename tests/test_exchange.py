@@ -20,6 +20,8 @@ from patterngen.examples import double_integrator
 from patterngen.systems import cart_pendulum as cp
 from test_cli import cart_spec, run, write
 
+pytestmark = pytest.mark.fixed_input  # draws nothing: make test-perturbed skips it
+
 
 @pytest.fixture(scope="module")
 def cart_design():

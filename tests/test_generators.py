@@ -19,6 +19,8 @@ from patterngen.generators import (
 from patterngen.simulate import simulate_linear, simulate_nonlinear
 from patterngen.systems import cart_pendulum as cp
 
+pytestmark = pytest.mark.fixed_input  # draws nothing: make test-perturbed skips it
+
 
 @pytest.mark.parametrize("r0", [0.02, 0.4])
 def test_hopf_block_converges_to_its_limit_cycle(r0):

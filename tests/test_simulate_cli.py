@@ -12,6 +12,8 @@ from patterngen.simulate import simulate_linear
 from patterngen.systems import cart_pendulum as cp
 from test_cli import cart_spec, run, write
 
+pytestmark = pytest.mark.fixed_input  # draws nothing: make test-perturbed skips it
+
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

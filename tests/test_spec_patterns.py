@@ -12,6 +12,8 @@ from patterngen.cli import main
 from patterngen.io.patterns import pattern_from_spec
 from patterngen.io.spec import spec_from_mapping
 
+pytestmark = pytest.mark.fixed_input  # draws nothing: make test-perturbed skips it
+
 PLANT = {  # the sliding block of Section II-B, p = position
     "A": [[0.0, 1.0], [0.0, 0.0]],
     "B1": [[0.0, 0.0], [1.0, 0.0]],

@@ -16,6 +16,8 @@ from patterngen.errors import ParameterError, SchedulerError, SerialFallbackWarn
 from patterngen.io.spec import spec_from_mapping
 from patterngen.parallel import grid, sweep
 
+pytestmark = pytest.mark.fixed_input  # draws nothing: make test-perturbed skips it
+
 BASE = {  # a double integrator in LQG form, p = position, a named oscillation
     "A": [[0.0, 1.0], [0.0, 0.0]],
     "B": [[0.0], [1.0]],
