@@ -15,10 +15,15 @@ where they differ by more than 1e-5 of the cost, against a second design with sc
 Riccati solver (the reference). Outcomes:
 
 * ``right``: returned without a warning; the evaluation agrees to 1e-5 of the cost;
-* ``flagged``: returned with a ConditioningWarning (accuracy stated, or fragile);
+* ``warned``: returned with a ConditioningWarning, and the extended-precision γ*
+  (tests/precise.py) shows the cost really uncertain (error > 1e-8 of it), within the
+  stated accuracy;
+* ``false warning``: warned, although the cost is right to 1e-8 of γ*;
+* ``flagged``: warned, and the reference does not converge either (not judged);
 * ``refused: <Error>``: an exception, by class and the start of its message;
 * ``wrong``: returned without a warning, and both the evaluation and the reference
-  contradict it by more than 1e-5 of the cost;
+  contradict it by more than 1e-5 of the cost; or warned with a stated accuracy that
+  does not cover the error against γ*;
 * ``unresolved``: returned without a warning, the evaluation disagrees by > 1e-5 but the
   reference agrees (the evaluator's own accuracy, ``rounding_bound``, is reported).
 
@@ -42,11 +47,13 @@ import patterngen as pg
 from patterngen.design.accuracy import cost_floor
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import precise
 from conftest import PATTERN_KINDS, random_lam, random_plant, random_regular_plant
 
 HERE = Path(__file__).resolve().parent
 BEGIN, END = "<!-- soak: begin -->", "<!-- soak: end -->"
 TOL = 1e-5
+RIGHT_TO = 1e-8  # "the cost is right" for a warning (as in soak_scale)
 
 
 def draw(seed: int, hard: bool = False):
@@ -95,7 +102,7 @@ def one(seed: int, hard: bool = False) -> tuple[str, str]:
         return f"refused: {type(e).__name__}", f"{seed} {tags}: {str(e)[:100]}"
     flagged = any(issubclass(w.category, pg.errors.ConditioningWarning) for w in caught)
     if flagged:
-        return "flagged", f"{seed} {tags}"
+        return judge_warning(res, seed, tags)
     tc = pg.transient_cost(plant, pattern, res.controller, X=X)
     scale = max(abs(res.cost), cost_floor(res.details.get("cost_h2")))
     if tc.cost is not None and abs(tc.cost - res.cost) <= TOL * scale:
@@ -108,6 +115,27 @@ def one(seed: int, hard: bool = False) -> tuple[str, str]:
         rb = tc.admissibility.rounding_bound
         return "unresolved", f"{seed} {tags}: tc {tc.cost} vs {res.cost} (tc bound {rb:.1e})"
     return "wrong", f"{seed} {tags}: cost {res.cost!r}, tc {tc.cost!r}, scipy {ref!r}"
+
+
+def judge_warning(res, seed: int, tags: str) -> tuple[str, str]:
+    """A warned design against the extended-precision γ* (tests/precise.py): ``warned``
+    when its cost really is uncertain (true error above ``RIGHT_TO``), ``false warning``
+    when it is right to that, ``wrong`` when the stated accuracy does not cover the error,
+    ``flagged`` when the reference does not converge either (or this platform has no
+    extended precision)."""
+    detail = f"{seed} {tags}"
+    if not precise.AVAILABLE:
+        return "flagged", detail
+    try:
+        ref, _ = precise.gamma_star(res.plant, res.pattern, res.X, res.U)
+    except (precise.ReferenceError, np.linalg.LinAlgError, ValueError):
+        return "flagged", detail
+    scale = max(abs(ref), cost_floor(res.details.get("cost_h2")))
+    true = abs(res.cost - ref) / scale
+    detail += f": true error {true:.1e}, stated {res.accuracy:.1e}"
+    if true > res.accuracy:
+        return "wrong", detail
+    return ("false warning" if true <= RIGHT_TO else "warned"), detail
 
 
 def main(argv=None) -> int:

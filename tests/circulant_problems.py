@@ -102,8 +102,7 @@ def ring_contract(ring, pattern, *, refusals=(pg.VerificationError,), **kwargs):
 
     Returns ``(result, warned)``, or ``(None, error)`` for a refusal of one of the
     ``refusals`` types. A returned design is checked by :func:`assert_ring_covered`, and
-    its warning must follow its accuracy: warned iff the accuracy exceeds 1e-6 (or the cost
-    is zero to working accuracy).
+    its warning must follow its accuracy: warned iff the accuracy exceeds 1e-6.
     """
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -113,9 +112,7 @@ def ring_contract(ring, pattern, *, refusals=(pg.VerificationError,), **kwargs):
             return None, e
     warned = [w for w in caught if issubclass(w.category, pg.errors.ConditioningWarning)]
     assert_ring_covered(res)
-    h2 = res.details["cost_h2"]
-    if not abs(res.cost) <= 1e-12 * abs(h2):
-        assert bool(warned) == (res.accuracy > WARN_ABOVE), (res.accuracy, warned)
+    assert bool(warned) == (res.accuracy > WARN_ABOVE), (res.accuracy, warned)
     return res, bool(warned)
 
 

@@ -265,8 +265,8 @@ def design_contract(*args, refusals=(pg.VerificationError,), reference=True, **k
     ``refusals`` types. A returned design is checked by :func:`assert_covered` against the
     independent ``transient_cost`` of its controller and, for Theorem 2 on small plants
     where this platform has extended precision (tests/precise.py), against γ* itself; and
-    its warning must follow its accuracy: warned iff the accuracy exceeds 1e-6 or the cost
-    is zero to working accuracy.
+    its warning must follow its accuracy: warned iff the accuracy exceeds 1e-6 (a cost that
+    is zero to working accuracy, and known to be, is a correct answer: no warning).
     """
     kind = kwargs.pop("baseline", None)
     with warnings.catch_warnings(record=True) as caught:
@@ -281,10 +281,7 @@ def design_contract(*args, refusals=(pg.VerificationError,), reference=True, **k
     warned = [w for w in caught if issubclass(w.category, pg.errors.ConditioningWarning)]
     if reference:
         assert_covered(res)
-    h2 = res.details.get("cost_h2")
-    zero = h2 is not None and abs(res.cost) <= 1e-12 * abs(h2)
-    if not zero:
-        assert bool(warned) == (res.accuracy > WARN_ABOVE), (res.accuracy, warned)
+    assert bool(warned) == (res.accuracy > WARN_ABOVE), (res.accuracy, warned)
     return res, bool(warned)
 
 

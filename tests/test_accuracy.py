@@ -4,7 +4,8 @@ The true error is measured against γ* in extended precision (tests/precise.py) 
 against the independent transient_cost of the returned controller (with that
 evaluation's own estimated error). The contract on every draw (conftest.design_contract):
 the accuracy covers both, and the ConditioningWarning fires exactly when the accuracy is
-above 1e-6 (or the cost is zero to working accuracy). Tightness: on ordinary plants the
+above 1e-6 (a cost that is zero to working accuracy is a correct answer, stated absolutely in
+the summary, and not warned about). Tightness: on ordinary plants the
 estimate follows the error, so no design whose true error is below 1e-9 is warned about.
 
 The cases of the reliability issues, rebuilt from their descriptions:
@@ -131,7 +132,10 @@ def test_a_cost_that_is_zero_to_working_accuracy_says_so():
     if res is None:  # the other honest outcome: an unrealizable gain
         assert "generator gain" in str(warned) or "disagrees" in str(warned)
         return
-    assert warned and (res.cost <= 1e-12 * res.details["cost_h2"] or res.accuracy > 1e-6)
+    zero = abs(res.cost) <= 1e-12 * res.details["cost_h2"]
+    assert zero or warned  # zero to working accuracy, or its error is said to be larger
+    if zero:  # a correct answer, stated absolutely (design_contract: warned iff > 1e-6)
+        assert "zero to working accuracy" in res.summary()
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

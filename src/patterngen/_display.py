@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["OneLine", "Summarized"]
+__all__ = ["OneLine", "Summarized", "accuracy_line"]
 
 
 class OneLine:
@@ -47,3 +47,22 @@ class Summarized(OneLine):
 
     def _repr_pretty_(self, printer, cycle) -> None:  # IPython / Jupyter: the summary
         printer.text(repr(self) if cycle else self.summary())
+
+
+def accuracy_line(cost: float, accuracy: float, floor: float) -> str:
+    """The summary's accuracy line; a cost at or below the absolute ``floor`` (1e-12·ϱ(0, 0))
+    is zero to working accuracy, and its accuracy is stated absolutely.
+
+    Examples
+    --------
+    >>> accuracy_line(5.0, 2e-13, 1e-12)
+    '  cost accuracy           2.0e-13 (relative, a-posteriori estimate)'
+    >>> print(accuracy_line(3e-27, 1e-15, 1e-10).strip())
+    cost accuracy           |error| <= 1.0e-25: zero to working accuracy (no transient ...)
+    """
+    if floor > 0 and abs(cost) <= floor:
+        return (
+            f"  cost accuracy           |error| <= {accuracy * floor:.1e}: zero to working "
+            "accuracy (no transient to pay for)"
+        )
+    return f"  cost accuracy           {accuracy:.1e} (relative, a-posteriori estimate)"

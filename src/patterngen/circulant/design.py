@@ -49,6 +49,7 @@ from ..errors import (
     TimebaseError,
     VerificationError,
 )
+from ..linalg.rounding import ZERO_RTOL
 from ..problem.pattern import TargetPattern
 from . import dft
 from .accuracy import ring_errors
@@ -69,8 +70,6 @@ DUAL_RTOL, OPTIMALITY_RTOL = 1e-9, 1e-8
 #: Above this accuracy the independent evaluation is run and a ConditioningWarning issued
 #: (:mod:`patterngen.design.accuracy`'s WARN_ABOVE).
 WARN_ABOVE = 1e-6
-#: Costs below ZERO_RTOL · ϱ(0, 0) are zero to working accuracy (the dense route's floor).
-ZERO_RTOL = 1e-12
 #: Largest n for which ``verify="full"`` also runs the dense transient_cost.
 FULL_DENSE_MAX_N = 200
 #: ‖Ṽ‖ / max(1, ‖𝓕‖) above which the design is checked independently and warned about.
@@ -368,19 +367,20 @@ def _independent(ev, cost, error, floor, which: str, why: str = ""):
 
 
 def _warn(accuracy: float, cost: float, floor: float) -> None:
-    """The ConditioningWarning of :func:`patterngen.design.accuracy.warn_inaccurate`."""
+    """The ConditioningWarning of :func:`patterngen.design.accuracy.warn_inaccurate`: only
+    when the cost is not known to ``WARN_ABOVE`` (a cost that is zero to working accuracy,
+    and known to be, is a correct answer)."""
+    if accuracy <= WARN_ABOVE:
+        return
     if floor > 0 and abs(cost) <= floor:
-        warnings.warn(
-            f"circulant Theorem 2: γ* = {cost:.3g} is zero to working accuracy (|error| ≤ "
-            f"{accuracy * floor:.2g} = {ZERO_RTOL:.0e}·ϱ(0, 0)): Λ absorbs the plant, and a "
-            "relative accuracy of the cost is meaningless",
-            ConditioningWarning,
-            stacklevel=4,
+        what = (
+            f"γ* = {cost:.3g} is zero only to |error| ≤ {accuracy * floor:.2g} "
+            f"({accuracy:.1e} of the floor {ZERO_RTOL:.0e}·ϱ(0, 0))"
         )
-    elif not accuracy <= WARN_ABOVE:
-        warnings.warn(
-            f"circulant Theorem 2: the cost {cost:.10g} is known only to a relative accuracy "
-            f"of {accuracy:.1e} (> {WARN_ABOVE:.0e}); see CirculantDesignResult.accuracy",
-            ConditioningWarning,
-            stacklevel=4,
-        )
+    else:
+        what = f"the cost {cost:.10g} is known only to a relative accuracy of {accuracy:.1e}"
+    warnings.warn(
+        f"circulant Theorem 2: {what} (> {WARN_ABOVE:.0e}); see CirculantDesignResult.accuracy",
+        ConditioningWarning,
+        stacklevel=4,
+    )

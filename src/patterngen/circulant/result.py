@@ -19,8 +19,9 @@ from functools import cached_property
 
 import numpy as np
 
-from .._display import Summarized
+from .._display import Summarized, accuracy_line
 from ..errors import DimensionError
+from ..linalg.rounding import ZERO_RTOL
 from ..problem.pattern import TargetPattern
 from . import dft
 from .plant import CirculantPlant
@@ -220,7 +221,7 @@ class CirculantDesignResult(Summarized):
         lines += [
             f"  slowest transient pole  {transient[0]:.6g}" if transient.size else "",
             f"  worst residual          {worst:.2e}  ({self.verification} verification)",
-            f"  cost accuracy           {self.accuracy:.1e} (relative, a-posteriori bound)",
+            accuracy_line(self.cost, self.accuracy, ZERO_RTOL * self.details.get("cost_h2", 0.0)),
         ]
         return "\n".join(line for line in lines if line)
 

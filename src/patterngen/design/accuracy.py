@@ -6,8 +6,8 @@ returned floating-point controller. It is relative to the cost itself: an error 
 a cost of 1e3 is 100 %, however large the LQG cost ϱ(0, 0) is. The only absolute
 ``floor``, ``ZERO_RTOL · ϱ(0, 0)``, matters only where γ* = 0 is possible (Λ absorbs
 every plant mode, r ≥ n; or a performance channel that the pattern can null completely):
-a computed cost below it is zero to working accuracy, and the design says so with a
-warning instead of claiming a relative accuracy.
+a computed cost below it is zero to working accuracy — a correct answer, which the summary
+states with its absolute error instead of a relative accuracy (no warning).
 
 Each route states an estimate built from the conditioning of what its cost is made of,
 not a bound multiplied by eigenvector condition numbers: Theorem 2 (both time bases) a
@@ -24,8 +24,8 @@ benchmarks/RESULTS.md).
 certificate fails, or when two independent evaluations of its cost disagree beyond their
 estimated errors (:func:`independent_check`) — never because an estimate is large. A
 large estimate is reported and warned about: ``warn_inaccurate`` issues the
-ConditioningWarning, with the number, when ``accuracy`` exceeds ``WARN_ABOVE`` or the cost
-is zero to working accuracy.
+ConditioningWarning, with the number, when ``accuracy`` exceeds ``WARN_ABOVE``, and only
+then.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ import warnings
 import numpy as np
 
 from ..errors import ConditioningWarning, VerificationError
+from ..linalg.rounding import ZERO_RTOL
 
 __all__ = [
     "WARN_ABOVE",
@@ -48,8 +49,6 @@ __all__ = [
 
 #: ``accuracy`` above this: a ConditioningWarning with the number.
 WARN_ABOVE = 1e-6
-#: Costs below ZERO_RTOL · ϱ(0, 0) are zero to working accuracy (the floor).
-ZERO_RTOL = 1e-12
 
 
 def cost_floor(cost_h2: float | None) -> float:
@@ -125,19 +124,22 @@ def independent_check(route: str, cost: float, error: float, tc, floor: float, w
 
 
 def warn_inaccurate(accuracy: float, cost: float, floor: float, route: str, stacklevel: int = 4):
-    """The ConditioningWarning of a design whose cost is not known to ``WARN_ABOVE``."""
+    """The ConditioningWarning of a design whose cost is not known to ``WARN_ABOVE``.
+
+    A cost that is zero to working accuracy (at or below the floor, e.g. Λ absorbs every
+    plant mode) is a correct answer, not a doubtful one: no warning, unless its absolute
+    error is not known to ``WARN_ABOVE`` of the floor either (the summary says it is zero)."""
+    if accuracy <= WARN_ABOVE:
+        return
     if floor > 0 and abs(cost) <= floor:
-        warnings.warn(
-            f"{route}: γ* = {cost:.3g} is zero to working accuracy (|error| ≤ "
-            f"{accuracy * floor:.2g} = {ZERO_RTOL:.0e}·ϱ(0, 0)): Λ absorbs the plant, and "
-            "a relative accuracy of the cost is meaningless",
-            ConditioningWarning,
-            stacklevel=stacklevel,
+        what = (
+            f"γ* = {cost:.3g} is zero only to |error| ≤ {accuracy * floor:.2g} "
+            f"({accuracy:.1e} of the floor {ZERO_RTOL:.0e}·ϱ(0, 0))"
         )
-    elif not accuracy <= WARN_ABOVE:
-        warnings.warn(
-            f"{route}: the cost {cost:.10g} is known only to a relative accuracy of "
-            f"{accuracy:.1e} (> {WARN_ABOVE:.0e}); see DesignResult.accuracy",
-            ConditioningWarning,
-            stacklevel=stacklevel,
-        )
+    else:
+        what = f"the cost {cost:.10g} is known only to a relative accuracy of {accuracy:.1e}"
+    warnings.warn(
+        f"{route}: {what} (> {WARN_ABOVE:.0e}); see DesignResult.accuracy",
+        ConditioningWarning,
+        stacklevel=stacklevel,
+    )

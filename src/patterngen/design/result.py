@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._arrays import frozen
-from .._display import Summarized
+from .._display import Summarized, accuracy_line
+from ..linalg.rounding import ZERO_RTOL
 from ..problem.pattern import TargetPattern, exp_trajectory, power_trajectory, sample_indices
 from ..problem.plant import GeneralizedPlant, state_feedback_plant
 
@@ -71,8 +72,9 @@ class DesignResult(Summarized):
     accuracy : float
         A bound on ``|cost − true cost of the returned controller| / |cost|``, relative to
         the cost itself (:mod:`patterngen.design.accuracy`; an absolute floor
-        1e-12·ϱ(0, 0), which matters only where γ* = 0 is possible). Above 1e-6, or for
-        a cost that is zero to working accuracy, the design issued a ConditioningWarning.
+        1e-12·ϱ(0, 0), which matters only where γ* = 0 is possible: a cost below it is
+        zero to working accuracy, and ``summary()`` states its absolute error). Above
+        1e-6 the design issued a ConditioningWarning.
     xu : Problem1Report or None
         With ``xu="optimal"``: what the search over the solution set of (9) found
         (:class:`~patterngen.design.problem1.Problem1Report`); None otherwise.
@@ -254,7 +256,7 @@ class DesignResult(Summarized):
             f"  slowest transient pole  {_fmt(transient[0]) if transient.size else '-'}",
             f"  pattern poles           {', '.join(_fmt(z) for z in lam)}",
             f"  worst residual          {worst:.2e}  ({self.verification} verification)",
-            f"  cost accuracy           {self.accuracy:.1e} (relative, a-posteriori bound)",
+            accuracy_line(self.cost, self.accuracy, ZERO_RTOL * self.details.get("cost_h2", 0.0)),
         ]
         if self.xu is not None:
             lines.append(self.xu.summary())

@@ -22,9 +22,13 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["EPS", "rss", "solve_noise", "sum_noise"]
+__all__ = ["EPS", "ZERO_RTOL", "rss", "solve_noise", "sum_noise"]
 
 EPS = float(np.finfo(float).eps)
+#: A transient cost at or below ZERO_RTOL · ϱ(0, 0) (the LQG cost of the same plant, on
+#: whose scale every cost evaluation rounds) is zero to working accuracy: the floor of
+#: every route's relative accuracy.
+ZERO_RTOL = 1e-12
 
 
 def rss(A, B) -> np.ndarray:
