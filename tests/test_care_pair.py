@@ -306,6 +306,14 @@ def spool_files():
     ]
 
 
+@pytest.fixture
+def private_spool(tmp_path, monkeypatch):
+    """The spool directory of this test alone: another process on the machine (a second
+    test run, another user's design) may have its own spool file in the shared one."""
+    monkeypatch.setattr(worker, "_SPOOL_DIR", str(tmp_path))
+
+
+@pytest.mark.usefixtures("private_spool")
 def test_a_starting_helper_gets_its_task_through_a_spool_file_without_a_wait():
     first, second = random_pair(9, 120)  # 0.1 MiB: more than a pipe holds
     ref = care_pair(first, second, concurrent=False)
@@ -322,6 +330,7 @@ def test_a_starting_helper_gets_its_task_through_a_spool_file_without_a_wait():
     assert spool_files() == []
 
 
+@pytest.mark.usefixtures("private_spool")
 def test_a_spool_file_is_removed_when_the_helper_dies_before_reading_it():
     worker.shutdown()
     worker.prestart()

@@ -248,4 +248,4 @@ def test_known_refusal():  # on candidates whose closed loop is not resolvable
     if res is None:
         assert isinstance(warned, pg.VerificationError) and "LMI" in str(warned)
     else:  # γ* = 0: the cost is zero to working accuracy, or uncertain beyond 1e-6 (warned)
-        assert abs(res.cost) <= 1e-12 * res.details["cost_h2"] or warned
+        assert abs(res.cost) <= 1e-12 * res.details.get("cost_h2", 0.0) or warned
