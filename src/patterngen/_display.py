@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["OneLine", "Summarized", "accuracy_line"]
+__all__ = ["OneLine", "Summarized", "accuracy_line", "inaccuracy"]
 
 
 class OneLine:
@@ -66,3 +66,20 @@ def accuracy_line(cost: float, accuracy: float, floor: float) -> str:
             "accuracy (no transient to pay for)"
         )
     return f"  cost accuracy           {accuracy:.1e} (relative, a-posteriori estimate)"
+
+
+def inaccuracy(cost: float, accuracy: float, floor: float) -> str:
+    """What a ConditioningWarning says of a cost not known to its threshold: relative, or
+    absolute for a cost at or below the ``floor`` (zero to working accuracy).
+
+    Examples
+    --------
+    >>> inaccuracy(2.5, 3e-5, 1e-12)
+    'the cost 2.5 is known only to a relative accuracy of 3.0e-05'
+    """
+    if floor > 0 and abs(cost) <= floor:
+        return (
+            f"γ* = {cost:.3g} is zero only to |error| ≤ {accuracy * floor:.2g} "
+            f"({accuracy:.1e} of the floor)"
+        )
+    return f"the cost {cost:.10g} is known only to a relative accuracy of {accuracy:.1e}"

@@ -42,6 +42,7 @@ import warnings
 
 import numpy as np
 
+from .._display import inaccuracy
 from ..errors import (
     ConditioningWarning,
     DimensionError,
@@ -372,13 +373,7 @@ def _warn(accuracy: float, cost: float, floor: float) -> None:
     and known to be, is a correct answer)."""
     if accuracy <= WARN_ABOVE:
         return
-    if floor > 0 and abs(cost) <= floor:
-        what = (
-            f"γ* = {cost:.3g} is zero only to |error| ≤ {accuracy * floor:.2g} "
-            f"({accuracy:.1e} of the floor {ZERO_RTOL:.0e}·ϱ(0, 0))"
-        )
-    else:
-        what = f"the cost {cost:.10g} is known only to a relative accuracy of {accuracy:.1e}"
+    what = inaccuracy(cost, accuracy, floor)
     warnings.warn(
         f"circulant Theorem 2: {what} (> {WARN_ABOVE:.0e}); see CirculantDesignResult.accuracy",
         ConditioningWarning,

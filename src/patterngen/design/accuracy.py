@@ -35,6 +35,7 @@ import warnings
 
 import numpy as np
 
+from .._display import inaccuracy
 from ..errors import ConditioningWarning, VerificationError
 from ..linalg.rounding import ZERO_RTOL
 
@@ -131,13 +132,7 @@ def warn_inaccurate(accuracy: float, cost: float, floor: float, route: str, stac
     error is not known to ``WARN_ABOVE`` of the floor either (the summary says it is zero)."""
     if accuracy <= WARN_ABOVE:
         return
-    if floor > 0 and abs(cost) <= floor:
-        what = (
-            f"γ* = {cost:.3g} is zero only to |error| ≤ {accuracy * floor:.2g} "
-            f"({accuracy:.1e} of the floor {ZERO_RTOL:.0e}·ϱ(0, 0))"
-        )
-    else:
-        what = f"the cost {cost:.10g} is known only to a relative accuracy of {accuracy:.1e}"
+    what = inaccuracy(cost, accuracy, floor)
     warnings.warn(
         f"{route}: {what} (> {WARN_ABOVE:.0e}); see DesignResult.accuracy",
         ConditioningWarning,
