@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
-__all__ = ["OneLine", "Summarized", "accuracy_line", "inaccuracy"]
+import warnings
+
+from .errors import ConditioningWarning
+
+__all__ = ["OneLine", "Summarized", "accuracy_line", "inaccuracy", "warn_if_inaccurate"]
 
 
 class OneLine:
@@ -83,3 +87,19 @@ def inaccuracy(cost: float, accuracy: float, floor: float) -> str:
             f"({accuracy:.1e} of the floor)"
         )
     return f"the cost {cost:.10g} is known only to a relative accuracy of {accuracy:.1e}"
+
+
+def warn_if_inaccurate(
+    where: str, cost: float, accuracy: float, floor: float, *, above: float, see: str,
+    stacklevel: int,
+) -> None:  # fmt: skip
+    """The ConditioningWarning of a cost not known to ``above`` (and only then: a cost that
+    is zero to working accuracy, and known to be, is a correct answer). ``stacklevel`` as
+    the caller would pass it to :func:`warnings.warn`."""
+    if accuracy <= above:
+        return
+    warnings.warn(
+        f"{where}: {inaccuracy(cost, accuracy, floor)} (> {above:.0e}); see {see}",
+        ConditioningWarning,
+        stacklevel=stacklevel + 1,
+    )

@@ -38,13 +38,11 @@ equations), plus O(N log N) transforms; the memory O(N m²): nothing N × N is f
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 
-from .._display import inaccuracy
+from .._display import warn_if_inaccurate
 from ..errors import (
-    ConditioningWarning,
     DimensionError,
     RiccatiError,
     TimebaseError,
@@ -368,14 +366,6 @@ def _independent(ev, cost, error, floor, which: str, why: str = ""):
 
 
 def _warn(accuracy: float, cost: float, floor: float) -> None:
-    """The ConditioningWarning of :func:`patterngen.design.accuracy.warn_inaccurate`: only
-    when the cost is not known to ``WARN_ABOVE`` (a cost that is zero to working accuracy,
-    and known to be, is a correct answer)."""
-    if accuracy <= WARN_ABOVE:
-        return
-    what = inaccuracy(cost, accuracy, floor)
-    warnings.warn(
-        f"circulant Theorem 2: {what} (> {WARN_ABOVE:.0e}); see CirculantDesignResult.accuracy",
-        ConditioningWarning,
-        stacklevel=4,
-    )
+    """The ConditioningWarning of :func:`patterngen.design.accuracy.warn_inaccurate`."""
+    where, see = "circulant Theorem 2", "CirculantDesignResult.accuracy"
+    warn_if_inaccurate(where, cost, accuracy, floor, above=WARN_ABOVE, see=see, stacklevel=4)

@@ -31,12 +31,11 @@ then.
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 
-from .._display import inaccuracy
-from ..errors import ConditioningWarning, VerificationError
+from .._display import warn_if_inaccurate
+from ..errors import VerificationError
 from ..linalg.rounding import ZERO_RTOL
 
 __all__ = [
@@ -130,11 +129,5 @@ def warn_inaccurate(accuracy: float, cost: float, floor: float, route: str, stac
     A cost that is zero to working accuracy (at or below the floor, e.g. Λ absorbs every
     plant mode) is a correct answer, not a doubtful one: no warning, unless its absolute
     error is not known to ``WARN_ABOVE`` of the floor either (the summary says it is zero)."""
-    if accuracy <= WARN_ABOVE:
-        return
-    what = inaccuracy(cost, accuracy, floor)
-    warnings.warn(
-        f"{route}: {what} (> {WARN_ABOVE:.0e}); see DesignResult.accuracy",
-        ConditioningWarning,
-        stacklevel=stacklevel,
-    )
+    see, above = "DesignResult.accuracy", WARN_ABOVE
+    warn_if_inaccurate(route, cost, accuracy, floor, above=above, see=see, stacklevel=stacklevel)
