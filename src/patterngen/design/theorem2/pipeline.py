@@ -317,7 +317,7 @@ def design_at(
         else:
             residuals["cost_independent"] = gap
             details["cost_independent"] = tc.cost
-    warn_inaccurate(accuracy, primal, floor, route)
+    warn_inaccurate(accuracy, primal, floor, route, stacklevel=5)  # the caller of pg.design
     lqr_eigs, kal_eigs = pair.lqr.closed_loop_eigenvalues, pair.kal.closed_loop_eigenvalues
     r = pattern.r
     return DesignResult(
