@@ -221,11 +221,15 @@ def test_regularized_optima_decrease_to_the_lmi_optimum(args):
     plant, pattern, X, U = singular_problem(*args)
     res, warned = design(plant, pattern, X, U)
     beta = res.details["lmi_objective"]
+    # β is the SDP's value: a lower bound only to the solver's accuracy, which the design
+    # states (its gap to the realized cost, and the realized cost's own accuracy): β was
+    # 843.859 here and 843.900 on another machine; rounding decides where in it β lands
+    tol = res.details["lmi_gap"] + res.accuracy + 1e-9
     gammas = [theorem2_cross(regularize(plant, eps), pattern, X, U)[0] for eps in EPS]
     assert all(a > b for a, b in itertools.pairwise(gammas))
-    assert min(gammas) >= beta * (1 - 1e-7)
-    assert gammas[-1] <= beta * (1 + 1e-4)
-    assert res.cost <= gammas[-1] * (1 + 1e-6)  # as good as the ε = 1e-5 optimum
+    assert min(gammas) >= beta * (1 - tol)
+    assert gammas[-1] <= beta * (1 + 1e-4 + tol)
+    assert res.cost <= gammas[-1] * (1 + 1e-6 + res.accuracy)  # as good as the ε = 1e-5 one
     assert_verified_and_unbeaten(res, warned, plant, pattern, X, U, 0)
 
 
