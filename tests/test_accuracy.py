@@ -183,6 +183,22 @@ def test_badly_scaled_control_weights_do_not_inflate_the_accuracy(seed):
         assert not warned
 
 
+@needs_precision
+def test_the_accuracy_is_within_about_100x_of_the_error_on_ordinary_plants():
+    """The issue's tightness target, as a statistic that holds on any machine: over six
+    user plants (n = 20, 40) the median of stated accuracy / true error is at most 100
+    (measured 7 … 34); a single ratio may be larger where the true error is small by
+    chance (704 was seen at n = 100 with a true error of 5e-14), never below 1."""
+    ratios = []
+    for n in (20, 40):
+        for seed in range(3):
+            res, _ = design_contract(*user_plant(seed, n)[:2], *user_plant(seed, n)[2:])
+            err = max(true_error(res), 1e-15)
+            assert err <= res.accuracy
+            ratios.append(res.accuracy / err)
+    assert np.median(ratios) <= 100, ratios
+
+
 @pytest.mark.parametrize("route", ["state-feedback", "regulator", "separation", "lmi"])
 def test_every_route_states_its_accuracy(double_integrator, route):
     plant, pattern, X, U = double_integrator
