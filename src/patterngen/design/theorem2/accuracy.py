@@ -32,8 +32,9 @@ form gives a consistency test whose tolerance is not a threshold but these estim
 ``|(primal − ε_p) − (dual − ε_d)| ≤ COVER·(σ_p + σ_d) + (second-order terms)``. The
 structural bound it replaces (eigenvector condition numbers of the pattern block) was
 infinite for a Jordan block and 10³–10⁸ times the error on random plants with n = 20 …
-200; measured against tests/precise.py the estimate here follows the error (the numbers
-are in benchmarks/RESULTS.md, "accuracy").
+200; measured against tests/precise.py the estimate here follows the error: over 119
+plants with n = 20 … 200 the stated accuracy is 1.15 … 1.9e5 times the true error, median
+7.2 (benchmarks/RESULTS.md, "Soak at scale"; benchmarks/soak_scale.py).
 """
 
 from __future__ import annotations
