@@ -111,18 +111,16 @@ else:
 # Python simulation, their difference (double and float) against the float error the
 # header states, and the Hopf export regulating the oscillation's amplitude in ξ.
 fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
-ax = axes[0, 0]
-ax.plot(t, py.x[:, 0], lw=3, alpha=0.4, label="Python (48d)")
-if cc is not None:
-    ax.plot(t, loops["pend"][0][:, 0], "k--", lw=1, label="compiled C, double")
-ax.set_ylabel("θ [rad]")
-ax.legend(fontsize=8)
-ax = axes[0, 1]
-ax.plot(t, py.u[:, 0], lw=3, alpha=0.4, label="Python")
-if cc is not None:
-    ax.plot(t, loops["pend"][2][:, 0], "k--", lw=1, label="compiled C")
-ax.set_ylabel("u: force [N]")
-ax.legend(fontsize=8)
+top = (  # (axis, Python trace, index into the C loop, labels, y label)
+    (axes[0, 0], py.x, 0, ("Python (48d)", "compiled C, double"), "θ [rad]"),
+    (axes[0, 1], py.u, 2, ("Python", "compiled C"), "u: force [N]"),
+)
+for ax, trace, part, (python, compiled), ylabel in top:
+    ax.plot(t, trace[:, 0], lw=3, alpha=0.4, label=python)
+    if cc is not None:
+        ax.plot(t, loops["pend"][part][:, 0], "k--", lw=1, label=compiled)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8)
 ax = axes[1, 0]
 if cc is not None:
     for key, label in (("pend", "double"), ("pendf", "float")):
