@@ -53,7 +53,7 @@ from conftest import PATTERN_KINDS, random_lam, random_plant, random_regular_pla
 HERE = Path(__file__).resolve().parent
 BEGIN, END = "<!-- soak: begin -->", "<!-- soak: end -->"
 TOL = 1e-5
-RIGHT_TO = 1e-8  # "the cost is right" for a warning (as in soak_scale)
+RIGHT_TO = 1e-8  # "the cost is right": the line between a warning and a false one (issue 17)
 
 
 def draw(seed: int, hard: bool = False):
@@ -133,9 +133,15 @@ def judge_warning(res, seed: int, tags: str) -> tuple[str, str]:
     scale = max(abs(ref), cost_floor(res.details.get("cost_h2")))
     true = abs(res.cost - ref) / scale
     detail += f": true error {true:.1e}, stated {res.accuracy:.1e}"
-    if true > res.accuracy:
-        return "wrong", detail
-    return ("false warning" if true <= RIGHT_TO else "warned"), detail
+    return warning_verdict(true, res.accuracy, "wrong"), detail
+
+
+def warning_verdict(true: float, accuracy: float, uncovered: str) -> str:
+    """A warned design with true relative error ``true``: ``uncovered`` when the stated
+    accuracy is below it, else ``warned`` or — right to ``RIGHT_TO`` — ``false warning``."""
+    if true > accuracy:
+        return uncovered
+    return "false warning" if true <= RIGHT_TO else "warned"
 
 
 def main(argv=None) -> int:

@@ -44,11 +44,10 @@ import precise
 from scale_plants import draw
 
 from .harness import machine
-from .soak import write
+from .soak import warning_verdict, write
 
 HERE = Path(__file__).resolve().parent
 BEGIN, END = "<!-- soak-scale: begin -->", "<!-- soak-scale: end -->"
-RIGHT_TO = 1e-8  # "the cost is right" for false warnings and refusals (issue 17)
 
 
 def one(seed: int) -> tuple[str, str, float]:
@@ -76,11 +75,9 @@ def one(seed: int) -> tuple[str, str, float]:
     ratio = res.accuracy / max(true, np.finfo(float).eps)
     warned = any(issubclass(w.category, pg.errors.ConditioningWarning) for w in caught)
     detail = f"{seed} {tag}: true error {true:.1e}, stated {res.accuracy:.1e}"
-    if true > res.accuracy:
-        return "silent error", detail, ratio
     if warned:
-        return ("false warning" if true <= RIGHT_TO else "warned"), detail, ratio
-    return "right", detail, ratio
+        return warning_verdict(true, res.accuracy, "silent error"), detail, ratio
+    return ("silent error" if true > res.accuracy else "right"), detail, ratio
 
 
 def main(argv=None) -> int:
