@@ -9,9 +9,9 @@ import numpy as np
 
 from .._arrays import frozen
 from .._display import Summarized, accuracy_line
-from ..linalg.rounding import ZERO_RTOL
 from ..problem.pattern import TargetPattern, exp_trajectory, power_trajectory, sample_indices
 from ..problem.plant import GeneralizedPlant, state_feedback_plant
+from .accuracy import cost_floor
 
 __all__ = ["DesignResult", "generator_fields", "loop_fields"]
 
@@ -256,7 +256,7 @@ class DesignResult(Summarized):
             f"  slowest transient pole  {_fmt(transient[0]) if transient.size else '-'}",
             f"  pattern poles           {', '.join(_fmt(z) for z in lam)}",
             f"  worst residual          {worst:.2e}  ({self.verification} verification)",
-            accuracy_line(self.cost, self.accuracy, ZERO_RTOL * self.details.get("cost_h2", 0.0)),
+            accuracy_line(self.cost, self.accuracy, cost_floor(self.details.get("cost_h2"))),
         ]
         if self.xu is not None:
             lines.append(self.xu.summary())
